@@ -1,0 +1,31 @@
+# Bootstrap a local virtual environment, then run. `make demo` and `make test` work from a fresh clone.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test lint typecheck bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/arrange solve examples/packing_small.json
+
+lint: $(STAMP)
+	$(BIN)/ruff check arrange tests benchmarks scripts
+
+typecheck: $(STAMP)
+	$(BIN)/mypy arrange/problem.py arrange/solver
+
+test: lint typecheck
+	$(BIN)/python -m pytest -q -m "not slow"
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/solver_table.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,1 @@
+"""The PyBullet side of arrange: the world, the camera and the arm."""

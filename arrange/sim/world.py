@@ -1,0 +1,103 @@
+"""`World`: the one owner of a PyBullet client (DIRECT mode), with fixed physics settings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+
+import pybullet as pb
+import pybullet_data
+
+ASSETS = Path(__file__).resolve().parents[2] / "assets"
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Physics settings of a world; fixed so that runs repeat exactly."""
+
+    time_step: float = 1.0 / 240.0
+    solver_iterations: int = 50
+    gravity: float = -9.81
+    table_height: float = 0.0  # z of the table top; the arm base stands on it
+
+    def __post_init__(self) -> None:
+        if not (0 < self.time_step <= 0.05):
+            raise ValueError(f"time_step: expected 0 < time_step <= 0.05 s, got {self.time_step!r}")
+        if not (1 <= self.solver_iterations <= 1000):
+            raise ValueError(f"solver_iterations: expected 1..1000, got {self.solver_iterations!r}")
+
+
+class SimError(RuntimeError):
+    """The simulator could not do what was asked (a file failed to load, a client is closed)."""
+
+
+class World:
+    """A PyBullet DIRECT client with deterministic settings; use as a context manager.
+
+    Everything that touches the simulator receives the world and uses `world.client`;
+    nothing uses PyBullet's implicit default client.
+    """
+
+    def __init__(self, config: WorldConfig | None = None) -> None:
+        self.config = config or WorldConfig()
+        self.client: int = pb.connect(pb.DIRECT)
+        if self.client < 0:
+            raise SimError("could not start a PyBullet DIRECT client")
+        c = self.client
+        pb.resetSimulation(physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.config.time_step,
+            numSolverIterations=self.config.solver_iterations,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
+        pb.setGravity(0, 0, self.config.gravity, physicsClientId=c)
+        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
+        self.steps = 0
+
+    # --- lifecycle -------------------------------------------------------
+    def close(self) -> None:
+        if self.client >= 0:
+            pb.disconnect(physicsClientId=self.client)
+            self.client = -1
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, et: type[BaseException] | None, ev: BaseException | None, tb: TracebackType | None) -> None:
+        self.close()
+
+    # --- loading and stepping -------------------------------------------
+    def load_urdf(
+        self,
+        path: str | Path,
+        pos: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        orn: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0),
+        fixed: bool = False,
+        flags: int = 0,
+        scale: float = 1.0,
+    ) -> int:
+        """Load a URDF (absolute, relative to `assets/`, or from pybullet_data); the error names the file."""
+        p = Path(path)
+        candidates = [p] if p.is_absolute() else [ASSETS / p, Path(pybullet_data.getDataPath()) / p]
+        found = next((c for c in candidates if c.exists()), None)
+        if found is None:
+            raise SimError(f"URDF not found: {path} (looked in {', '.join(str(c.parent) for c in candidates)})")
+        try:
+            return pb.loadURDF(
+                str(found), list(pos), list(orn), useFixedBase=fixed, flags=flags,
+                globalScaling=scale, physicsClientId=self.client,
+            )
+        except pb.error as e:
+            raise SimError(f"failed to load URDF {found}: {e}") from None
+
+    def step(self, n: int = 1) -> None:
+        """Advance the simulation by exactly `n` fixed time steps."""
+        for _ in range(n):
+            pb.stepSimulation(physicsClientId=self.client)
+        self.steps += n
+
+    @property
+    def sim_time(self) -> float:
+        return self.steps * self.config.time_step

@@ -1,0 +1,79 @@
+"""An independent verifier: is a tour feasible for a problem, and what does it cost?
+
+This module shares no code with the solvers on purpose; every `Solution.cost`
+comes from here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from arrange.problem import Problem
+from arrange.solver.types import Move, Tour
+
+
+@dataclass(frozen=True)
+class TourCheck:
+    """The verdict on a tour: feasible or not (with reasons), and its recomputed cost."""
+
+    feasible: bool
+    cost: float
+    errors: tuple[str, ...] = ()
+
+
+class InfeasibleTourError(ValueError):
+    """A tour breaks the problem's rules; the message lists every broken rule."""
+
+
+def _d(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    return math.sqrt(sum((x - y) * (x - y) for x, y in zip(a, b, strict=True)))
+
+
+def check(problem: Problem, tour: Tour) -> TourCheck:
+    """Verify every rule (each item once, same-type free placeholder, section order) and recompute the cost."""
+    errors: list[str] = []
+    n, m = problem.n_items, problem.n_placeholders
+    seen_items: set[int] = set()
+    used: set[int] = set()
+    last_section: int | None = None
+    pos = problem.start
+    cost = 0.0
+    for k, mv in enumerate(tour):
+        if not isinstance(mv, Move):
+            errors.append(f"tour[{k}]: not a Move: {mv!r}")
+            continue
+        i, p = mv.item, mv.placeholder
+        if not 0 <= i < n:
+            errors.append(f"tour[{k}]: item {i} out of range 0..{n - 1}")
+            continue
+        if not 0 <= p < m:
+            errors.append(f"tour[{k}]: placeholder {p} out of range 0..{m - 1}")
+            continue
+        item, ph = problem.items[i], problem.placeholders[p]
+        if i in seen_items:
+            errors.append(f"tour[{k}]: item {i} moved twice")
+        if p in used:
+            errors.append(f"tour[{k}]: placeholder {p} used twice")
+        if item.type != ph.type:
+            errors.append(f"tour[{k}]: item {i} of type {item.type!r} into placeholder {p} of type {ph.type!r}")
+        if last_section is not None and item.section < last_section:
+            errors.append(f"tour[{k}]: item {i} of section {item.section} after section {last_section}")
+        seen_items.add(i)
+        used.add(p)
+        last_section = item.section if last_section is None else max(last_section, item.section)
+        cost += _d(pos, item.pos) + _d(item.pos, ph.pos)
+        pos = ph.pos
+    missing = sorted(set(range(n)) - seen_items)
+    if missing:
+        errors.append(f"items never moved: {missing}")
+    cost += _d(pos, problem.end)
+    return TourCheck(not errors, cost, tuple(errors))
+
+
+def tour_cost(problem: Problem, tour: Tour) -> float:
+    """The cost of a feasible tour; raises `InfeasibleTourError` listing the broken rules."""
+    res = check(problem, tour)
+    if not res.feasible:
+        raise InfeasibleTourError("; ".join(res.errors))
+    return res.cost
