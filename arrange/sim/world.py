@@ -20,12 +20,24 @@ class WorldConfig:
     solver_iterations: int = 50
     gravity: float = -9.81
     table_height: float = 0.0  # z of the table top; the arm base stands on it
+    table_x: tuple[float, float] = (-0.30, 1.00)  # extent of the table top along x (m)
+    table_y: tuple[float, float] = (-0.90, 0.90)  # extent of the table top along y (m)
+    table_thickness: float = 0.05
+    table_friction: float = 0.6
 
     def __post_init__(self) -> None:
         if not (0 < self.time_step <= 0.05):
             raise ValueError(f"time_step: expected 0 < time_step <= 0.05 s, got {self.time_step!r}")
         if not (1 <= self.solver_iterations <= 1000):
             raise ValueError(f"solver_iterations: expected 1..1000, got {self.solver_iterations!r}")
+        for name in ("table_x", "table_y"):
+            lo, hi = getattr(self, name)
+            if not lo < hi:
+                raise ValueError(f"{name}: expected (low, high) with low < high, got {(lo, hi)!r}")
+        if not self.table_thickness > 0:
+            raise ValueError(f"table_thickness: expected a positive thickness, got {self.table_thickness!r}")
+        if not self.table_friction >= 0:
+            raise ValueError(f"table_friction: expected a non-negative coefficient, got {self.table_friction!r}")
 
 
 class SimError(RuntimeError):
@@ -55,6 +67,7 @@ class World:
         pb.setGravity(0, 0, self.config.gravity, physicsClientId=c)
         pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=c)
         self.steps = 0
+        self.table: int | None = None
 
     # --- lifecycle -------------------------------------------------------
     def close(self) -> None:
@@ -91,6 +104,30 @@ class World:
             )
         except pb.error as e:
             raise SimError(f"failed to load URDF {found}: {e}") from None
+
+    def add_table(self) -> int:
+        """Add the fixed table box (its top at `table_height`) once; later calls return the same body."""
+        if self.table is not None:
+            return self.table
+        cfg, c = self.config, self.client
+        half = (
+            (cfg.table_x[1] - cfg.table_x[0]) / 2,
+            (cfg.table_y[1] - cfg.table_y[0]) / 2,
+            cfg.table_thickness / 2,
+        )
+        centre = (
+            (cfg.table_x[0] + cfg.table_x[1]) / 2,
+            (cfg.table_y[0] + cfg.table_y[1]) / 2,
+            cfg.table_height - cfg.table_thickness / 2,
+        )
+        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
+        vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=(0.72, 0.58, 0.42, 1.0), physicsClientId=c)
+        body = pb.createMultiBody(0.0, col, vis, basePosition=centre, physicsClientId=c)
+        if body < 0:
+            raise SimError("could not create the table body")
+        pb.changeDynamics(body, -1, lateralFriction=cfg.table_friction, physicsClientId=c)
+        self.table = body
+        return body
 
     def step(self, n: int = 1) -> None:
         """Advance the simulation by exactly `n` fixed time steps."""

@@ -1,0 +1,543 @@
+"""The Franka Panda: kinematics, bounded Cartesian motions and a force-limited, gear-coupled gripper.
+
+IK answers come from PyBullet (with null-space arguments of the right length) and are
+checked, and refined when needed, by an independent forward kinematics of the URDF chain.
+Every motion runs for a bounded number of physics steps and reports what it reached.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+from arrange.sim.types import JointInfo, Pose, joint_infos, joint_states, link_state
+from arrange.sim.world import SimError, World
+
+PANDA_URDF = "franka_panda/panda.urdf"
+TOOL_LINK = "panda_grasptarget"  # between the finger pads, 0.105 m below the hand frame
+FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
+HOME_Q = (0.0, -0.55, 0.0, -2.35, 0.0, 1.80, math.pi / 4)  # tool about 0.3 m in front, pointing down
+MAX_FINGER_WIDTH = 0.08
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """Tunables of the arm: motor strengths, control rates, tolerances and grip physics."""
+
+    arm_force_scale: float = 1.0  # fraction of the URDF effort limits used by the arm motors
+    position_gain: float = 0.3
+    velocity_gain: float = 1.0
+    waypoint_spacing: float = 0.025  # m between IK solves along a line (joints interpolated between)
+    waypoint_turn: float = 0.25  # rad of wrist turn between IK solves
+    max_waypoints: int = 200
+    turn_speed: float = 3.0  # rad/s mean wrist turn rate
+    min_move_time: float = 0.05  # s, shortest motion
+    max_move_steps: int = 2400  # bound on the steps of one line
+    settle_steps: int = 120  # at most this many extra steps to settle at the end of a line
+    reach_tol: float = 0.002  # m, tool position error that counts as reached
+    ik_tol: float = 0.001  # m, FK-checked IK position error accepted
+    ik_orn_tol: float = 0.02  # rad, FK-checked IK orientation error accepted
+    ik_iterations: int = 100
+    refine_iterations: int = 30
+    joint_margin: float = 0.01  # rad, kept from every joint limit
+    finger_force: float = 20.0  # N per finger
+    finger_speed: float = 0.15  # m/s, finger motor velocity limit
+    gear_force: float = 50.0  # N, strength of the gear constraint between the fingers
+    finger_friction: float = 1.2
+    finger_spinning_friction: float = 0.01
+    finger_rolling_friction: float = 0.0001
+    grip_steps: int = 60  # steps allowed for the fingers to close or open
+
+    def __post_init__(self) -> None:
+        positive = (
+            "arm_force_scale", "position_gain", "velocity_gain", "reach_tol", "ik_tol", "ik_orn_tol",
+            "finger_force", "finger_speed", "gear_force", "waypoint_spacing", "waypoint_turn", "turn_speed",
+            "min_move_time",
+        )
+        for name in positive:
+            v = getattr(self, name)
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"{name}: expected a positive number, got {v!r}")
+        for name in ("max_waypoints", "max_move_steps", "ik_iterations", "grip_steps"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 1):
+                raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
+        for name in ("settle_steps", "refine_iterations"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 0):
+                raise ValueError(f"{name}: expected an integer >= 0, got {v!r}")
+        for name in ("finger_friction", "finger_spinning_friction", "finger_rolling_friction", "joint_margin"):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise ValueError(f"{name}: expected a non-negative number, got {v!r}")
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Joint angles for a tool pose and their forward-kinematics check."""
+
+    q: tuple[float, ...]
+    pos_error: float  # m, |FK(q) - target|
+    orn_error: float  # rad, angle between FK(q) and the target orientation
+    ok: bool
+
+
+@dataclass(frozen=True)
+class MoveResult:
+    """The outcome of one Cartesian line: reached or not, with the final tool error and the cost."""
+
+    reached: bool
+    steps: int
+    pos_error: float
+    ik_failures: int
+    max_ik_error: float
+
+
+@dataclass(frozen=True)
+class GripResult:
+    """The outcome of opening or closing the fingers: the final gap between them."""
+
+    gap: float
+    steps: int
+
+
+# --- pure kinematics of the URDF chain -----------------------------------------
+
+
+@dataclass(frozen=True)
+class _ChainJoint:
+    origin: np.ndarray  # 4x4 transform from the parent link frame to the joint frame
+    axis: np.ndarray
+    kind: str  # "revolute", "prismatic" or "fixed"
+
+
+def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    x, y, z = float(axis[0]), float(axis[1]), float(axis[2])
+    c, s = math.cos(angle), math.sin(angle)
+    C = 1 - c
+    return np.array([
+        [c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+        [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+        [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
+    ])
+
+
+class Chain:
+    """Forward kinematics of a serial URDF chain from its root link to `tip`, in pure numpy."""
+
+    def __init__(self, urdf: Path, tip: str) -> None:
+        root = ET.parse(urdf).getroot()
+        by_child = {}
+        for j in root.findall("joint"):
+            by_child[j.find("child").get("link")] = j  # type: ignore[union-attr]
+        chain: list[_ChainJoint] = []
+        link = tip
+        for _ in range(len(by_child) + 1):
+            j = by_child.get(link)
+            if j is None:
+                break
+            o = j.find("origin")
+            xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
+            rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
+            T = np.eye(4)
+            T[:3, :3] = _rpy_matrix(*rpy)
+            T[:3, 3] = xyz
+            ax = j.find("axis")
+            axis = np.array([float(v) for v in (ax.get("xyz") if ax is not None else "1 0 0").split()])  # type: ignore[union-attr]
+            kind = j.get("type", "fixed")
+            chain.append(_ChainJoint(T, axis, "fixed" if kind == "fixed" else kind))
+            link = j.find("parent").get("link")  # type: ignore[union-attr]
+        if not chain:
+            raise SimError(f"{urdf}: no joint chain leads to link {tip!r}")
+        self.joints = tuple(reversed(chain))
+        self.n_moving = sum(1 for j in self.joints if j.kind != "fixed")
+        # merge fixed transforms: T(q) = P0 M(q0) P1 M(q1) ... P_n, with P_k constant
+        self._pre: list[np.ndarray] = []
+        self._axes: list[np.ndarray] = []
+        self._kinds: list[str] = []
+        acc = np.eye(4)
+        for j in self.joints:
+            acc = acc @ j.origin
+            if j.kind != "fixed":
+                self._pre.append(acc)
+                self._axes.append(j.axis / np.linalg.norm(j.axis))
+                self._kinds.append(j.kind)
+                acc = np.eye(4)
+        self._post = acc
+        self._axis_arr = np.array(self._axes)
+        self._rev = np.array([kd != "prismatic" for kd in self._kinds])
+
+    def _motion(self, k: int, v: float) -> np.ndarray:
+        if self._kinds[k] == "prismatic":
+            M = np.eye(4)
+            M[:3, 3] = self._axes[k] * v
+            return M
+        x, y, z = self._axes[k]
+        c, s = math.cos(v), math.sin(v)
+        if x == 0.0 and y == 0.0:  # the common case: rotation about the joint's z axis
+            sz = s * z
+            return np.array([[c, -sz, 0.0, 0.0], [sz, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+        M = np.eye(4)
+        M[:3, :3] = _axis_angle(self._axes[k], v)
+        return M
+
+    def fk(self, q: np.ndarray | tuple[float, ...]) -> np.ndarray:
+        """The 4x4 pose of the tip for the moving joints' values `q` (in chain order)."""
+        if len(q) != self.n_moving:
+            raise ValueError(f"q: expected {self.n_moving} joint values, got {len(q)}")
+        T = self._pre[0] @ self._motion(0, float(q[0]))
+        for k in range(1, self.n_moving):
+            T = T @ self._pre[k] @ self._motion(k, float(q[k]))
+        return T @ self._post
+
+    def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tip pose and the 6 x n geometric Jacobian (linear rows first) of the chain."""
+        n = self.n_moving
+        frames = []
+        T = np.eye(4)
+        for k in range(n):
+            T = T @ self._pre[k]
+            frames.append(T)
+            T = T @ self._motion(k, float(q[k]))
+        T = T @ self._post
+        F = np.stack(frames)
+        axes = np.einsum("kij,kj->ki", F[:, :3, :3], self._axis_arr)
+        d = T[:3, 3] - F[:, :3, 3]
+        lin = np.cross(axes, d)
+        J = np.empty((6, n))
+        J[:3] = np.where(self._rev[:, None], lin, axes).T
+        J[3:] = np.where(self._rev[:, None], axes, 0.0).T
+        return T, J
+
+
+def down_quat(yaw: float) -> tuple[float, float, float, float]:
+    """Tool orientation pointing straight down with the fingers closing along world angle `yaw`."""
+    q = pb.getQuaternionFromEuler((math.pi, 0.0, yaw + math.pi / 2))
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+
+def down_matrix(yaw: float) -> np.ndarray:
+    """Rotation matrix of `down_quat(yaw)`: tool z down, tool y along (cos yaw, sin yaw)."""
+    a = yaw + math.pi / 2
+    ca, sa = math.cos(a), math.sin(a)
+    rz = np.array([[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]])
+    rx = np.diag([1.0, -1.0, -1.0])
+    return rz @ rx
+
+
+def rotation_angle(Ra: np.ndarray, Rb: np.ndarray) -> float:
+    """The angle (rad) of the rotation taking Ra to Rb."""
+    c = (np.trace(Ra.T @ Rb) - 1.0) / 2.0
+    return float(math.acos(max(-1.0, min(1.0, c))))
+
+
+def _rot_error(R: np.ndarray, Rt: np.ndarray) -> np.ndarray:
+    """Orientation error vector (world frame) from R to Rt, small-angle form."""
+    E = Rt @ R.T
+    return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+
+
+# --- the arm ---------------------------------------------------------------------
+
+
+class Arm:
+    """A Panda fixed at the world origin, driven by position-controlled motors."""
+
+    def __init__(self, world: World, params: ArmParams | None = None) -> None:
+        self.world = world
+        self.params = params or ArmParams()
+        self.client = world.client
+        self.body = world.load_urdf(PANDA_URDF, (0.0, 0.0, world.config.table_height), fixed=True)
+        infos = joint_infos(self.client, self.body)
+        self.joints: tuple[JointInfo, ...] = infos
+        movable = [j for j in infos if j.movable]
+        self.movable = tuple(j.index for j in movable)  # the order of IK argument and answer lists
+        names = {j.name: j for j in infos}
+        self.fingers = tuple(names[n].index for n in FINGER_JOINTS)
+        self.arm_joints = tuple(j.index for j in movable if j.index not in self.fingers)
+        if len(self.arm_joints) != 7:
+            raise SimError(f"{PANDA_URDF}: expected 7 arm joints, found {len(self.arm_joints)}")
+        tool = [j for j in infos if j.link_name == TOOL_LINK]
+        if not tool:
+            raise SimError(f"{PANDA_URDF}: no link named {TOOL_LINK!r}")
+        self.tool_link = tool[0].index
+        m = self.params.joint_margin
+        self.lower = np.array([names_lim[0] for names_lim in self._limits(movable)]) + m
+        self.upper = np.array([names_lim[1] for names_lim in self._limits(movable)]) - m
+        self.ranges = self.upper - self.lower
+        self.rest = np.array(list(HOME_Q) + [0.04, 0.04])
+        if not (len(self.lower) == len(self.upper) == len(self.rest) == len(self.movable)):
+            raise SimError("IK argument lists do not match the number of movable joints")
+        self.arm_forces = [infos[j].max_force * self.params.arm_force_scale for j in self.arm_joints]
+        self.chain = Chain(Path(pybullet_data.getDataPath()) / PANDA_URDF, TOOL_LINK)
+        self._q_arm_idx = [self.movable.index(j) for j in self.arm_joints]
+        self._setup_gripper()
+        self.reset(HOME_Q, MAX_FINGER_WIDTH)
+
+    @staticmethod
+    def _limits(movable: list[JointInfo]) -> list[tuple[float, float]]:
+        return [(j.lower, j.upper) for j in movable]
+
+    # --- setup ---------------------------------------------------------------
+    def _setup_gripper(self) -> None:
+        c, b, p = self.client, self.body, self.params
+        gear = pb.createConstraint(
+            b, self.fingers[0], b, self.fingers[1], pb.JOINT_GEAR, (1, 0, 0), (0, 0, 0), (0, 0, 0),
+            physicsClientId=c,
+        )
+        pb.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=p.gear_force, physicsClientId=c)
+        self.gear = gear
+        for f in self.fingers:
+            pb.changeDynamics(
+                b, f, lateralFriction=p.finger_friction, spinningFriction=p.finger_spinning_friction,
+                rollingFriction=p.finger_rolling_friction, frictionAnchor=1, physicsClientId=c,
+            )
+
+    def reset(self, q_arm: tuple[float, ...], width: float) -> None:
+        """Place the arm kinematically at `q_arm` with finger gap `width` (only before objects are touched)."""
+        if len(q_arm) != 7:
+            raise ValueError(f"q_arm: expected 7 joint values, got {len(q_arm)}")
+        for j, v in zip(self.arm_joints, q_arm, strict=True):
+            pb.resetJointState(self.body, j, v, 0.0, physicsClientId=self.client)
+        for f in self.fingers:
+            pb.resetJointState(self.body, f, width / 2, 0.0, physicsClientId=self.client)
+        self.q_cmd = np.asarray(q_arm, dtype=float)
+        self.yaw = self.tool_yaw()
+        self._command_arm(self.q_cmd)
+        self._command_fingers(width / 2, self.params.finger_force)
+
+    # --- state ---------------------------------------------------------------
+    def q(self) -> np.ndarray:
+        """Current positions of the 7 arm joints."""
+        return np.array([s.position for s in joint_states(self.client, self.body, self.arm_joints)])
+
+    def tool_pose(self) -> Pose:
+        """The tool frame (between the finger pads) in the world frame."""
+        return link_state(self.client, self.body, self.tool_link).frame
+
+    def tool_yaw(self) -> float:
+        """The world angle of the fingers' closing direction (mod pi)."""
+        R = np.array(pb.getMatrixFromQuaternion(self.tool_pose().orn)).reshape(3, 3)
+        return float(math.atan2(R[1, 1], R[0, 1]))
+
+    def finger_gap(self) -> float:
+        """Distance between the finger pads (sum of the two finger joint positions)."""
+        return float(sum(s.position for s in joint_states(self.client, self.body, self.fingers)))
+
+    # --- kinematics ----------------------------------------------------------
+    def fk(self, q_arm: np.ndarray | tuple[float, ...]) -> np.ndarray:
+        """4x4 tool pose for arm joint values `q_arm`, from the URDF chain (independent of PyBullet)."""
+        return self.chain.fk(q_arm)
+
+    def ik(self, pos: tuple[float, float, float], yaw: float, seed: np.ndarray | None = None) -> IKResult:
+        """Arm joints that put the tool at `pos` pointing down with closing angle `yaw`, FK-checked.
+
+        Damped least squares on the URDF chain, clamped to the joint limits. With a `seed` (a
+        nearby solution) it starts there; otherwise from a posture facing the target, then from
+        the current state, then from PyBullet's null-space IK (whose answer is never trusted unchecked).
+        """
+        p = self.params
+        Rt = down_matrix(yaw)
+        target = np.asarray(pos, dtype=float)
+        best: tuple[np.ndarray, float, float] | None = None
+        for q0 in self._seeds(target, yaw, seed):
+            q, perr, oerr = self._refine(q0, target, Rt, p.refine_iterations if seed is not None else p.ik_iterations)
+            if best is None or perr + 0.05 * oerr < best[1] + 0.05 * best[2]:
+                best = (q, perr, oerr)
+            if perr <= p.ik_tol and oerr <= p.ik_orn_tol:
+                break
+        assert best is not None
+        q, perr, oerr = best
+        ok = perr <= p.ik_tol and oerr <= p.ik_orn_tol
+        return IKResult(tuple(float(v) for v in q), perr, oerr, ok)
+
+    def _seeds(self, target: np.ndarray, yaw: float, seed: np.ndarray | None):  # type: ignore[no-untyped-def]
+        """Starting postures for IK, most promising first (a generator: later ones cost only when needed)."""
+        if seed is not None:
+            yield np.asarray(seed, dtype=float)
+        az = math.atan2(target[1], target[0])
+        facing = np.array(HOME_Q)
+        facing[0] = az
+        facing[6] = _wrap(az - yaw - math.pi / 4)
+        yield np.clip(facing, self.lower[:7], self.upper[:7])
+        yield self.q()
+        sol = pb.calculateInverseKinematics(
+            self.body, self.tool_link, target.tolist(), list(down_quat(yaw)),
+            lowerLimits=self.lower.tolist(), upperLimits=self.upper.tolist(),
+            jointRanges=self.ranges.tolist(), restPoses=self.rest.tolist(),
+            maxNumIterations=100, residualThreshold=1e-6, physicsClientId=self.client,
+        )
+        yield np.clip(np.asarray(sol, dtype=float)[self._q_arm_idx], self.lower[:7], self.upper[:7])
+
+    def _refine(
+        self, q: np.ndarray, target: np.ndarray, Rt: np.ndarray, iterations: int
+    ) -> tuple[np.ndarray, float, float]:
+        """Damped least-squares steps on the URDF chain, clamped to the joint limits."""
+        lo, hi = self.lower[:7], self.upper[:7]
+        best = q
+        lam2 = 1e-6
+        best_err = math.inf
+        best = q
+        for _ in range(iterations + 1):
+            T, J = self.chain.jacobian(q)
+            e = np.r_[target - T[:3, 3], _rot_error(T[:3, :3], Rt)]
+            err = float(np.linalg.norm(e[:3])) + 0.05 * float(np.linalg.norm(e[3:]))
+            if err < best_err:
+                best, best_err = q, err
+            if err < 2e-7:
+                break
+            dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
+            q = np.clip(q + dq, lo, hi)
+        T = self.chain.fk(best)
+        return best, float(np.linalg.norm(T[:3, 3] - target)), rotation_angle(T[:3, :3], Rt)
+
+    # --- motors --------------------------------------------------------------
+    def _command_arm(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
+        p = self.params
+        pb.setJointMotorControlArray(
+            self.body, list(self.arm_joints), pb.POSITION_CONTROL,
+            targetPositions=q.tolist(),
+            targetVelocities=(np.zeros(7) if qd is None else qd).tolist(),
+            forces=self.arm_forces,
+            positionGains=[p.position_gain] * 7, velocityGains=[p.velocity_gain] * 7,
+            physicsClientId=self.client,
+        )
+
+    def _command_fingers(self, target: float, force: float) -> None:
+        for f in self.fingers:
+            pb.setJointMotorControl2(
+                self.body, f, pb.POSITION_CONTROL, targetPosition=target, force=force,
+                maxVelocity=self.params.finger_speed, physicsClientId=self.client,
+            )
+
+    # --- motions -------------------------------------------------------------
+    def plan_line(
+        self, pos: tuple[float, float, float], yaw: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, int, float]:
+        """IK along the straight tool line from the commanded pose to `pos`/`yaw`.
+
+        Returns the joint waypoints (uniform in path parameter), the path length, the number of
+        failed IK solves and the worst IK error; nothing moves.
+        """
+        p = self.params
+        yaw1 = self.yaw if yaw is None else self.equivalent_yaw(yaw, pos)
+        start = self.fk(self.q_cmd)[:3, 3]
+        goal = np.asarray(pos, dtype=float)
+        dist = float(np.linalg.norm(goal - start))
+        n = int(min(p.max_waypoints, max(1, math.ceil(max(dist / p.waypoint_spacing,
+                                                               abs(yaw1 - self.yaw) / p.waypoint_turn)))))
+        qs = [self.q_cmd]
+        fails, max_err = 0, 0.0
+        for k in range(1, n + 1):
+            s = k / n
+            wp = start + s * (goal - start)
+            r = self.ik((float(wp[0]), float(wp[1]), float(wp[2])), self.yaw + s * (yaw1 - self.yaw), seed=qs[-1])
+            max_err = max(max_err, r.pos_error)
+            if not r.ok:
+                fails += 1
+            qs.append(np.asarray(r.q))
+        return np.array(qs), np.array([dist, yaw1]), fails, max_err
+
+    def move_line(
+        self, pos: tuple[float, float, float], yaw: float | None = None, speed: float = 0.5,
+        settle: bool = True,
+    ) -> MoveResult:
+        """Move the tool along a straight line to `pos` (turning to closing angle `yaw`).
+
+        `speed` is the mean tool speed in m/s along a smooth (cosine) profile; the joint targets
+        are interpolated between IK waypoints every physics step. Waypoints, motion steps and the
+        final settle are all bounded; nothing moves when an IK waypoint fails.
+        """
+        if not speed > 0:
+            raise ValueError(f"speed: expected a positive speed in m/s, got {speed!r}")
+        p, w = self.params, self.world
+        goal = np.asarray(pos, dtype=float)
+        qs, info, fails, max_err = self.plan_line(pos, yaw)
+        dist, yaw1 = float(info[0]), float(info[1])
+        if fails:
+            err = float(np.linalg.norm(np.asarray(self.tool_pose().pos) - goal))
+            return MoveResult(False, 0, err, fails, max_err)
+        dt = w.config.time_step
+        duration = max(dist / speed, abs(yaw1 - self.yaw) / p.turn_speed, p.min_move_time)
+        n_steps = int(min(p.max_move_steps, math.ceil(duration / dt)))
+        m = len(qs) - 1
+        steps = 0
+        for k in range(1, n_steps + 1):
+            t = k / n_steps
+            s = 0.5 - 0.5 * math.cos(math.pi * t)
+            ds = 0.5 * math.pi * math.sin(math.pi * t) / (n_steps * dt)
+            x = s * m
+            i = min(int(x), m - 1)
+            f = x - i
+            q = qs[i] + f * (qs[i + 1] - qs[i])
+            qd = (qs[i + 1] - qs[i]) * m * ds
+            self._command_arm(q, qd)
+            w.step(1)
+            steps += 1
+        self.q_cmd = qs[-1]
+        self.yaw = yaw1
+        self._command_arm(self.q_cmd)
+        err = float(np.linalg.norm(np.asarray(self.tool_pose().pos) - goal))
+        if settle:
+            for _ in range(p.settle_steps):
+                if err <= p.reach_tol * 0.5:
+                    break
+                w.step(1)
+                steps += 1
+                err = float(np.linalg.norm(np.asarray(self.tool_pose().pos) - goal))
+        return MoveResult(err <= p.reach_tol, steps, err, 0, max_err)
+
+    def equivalent_yaw(self, yaw: float, pos: tuple[float, float, float]) -> float:
+        """Of the two equivalent closing angles (yaw, yaw + pi) the one that keeps the wrist mid-range."""
+        az = math.atan2(pos[1], pos[0])
+        best = yaw
+        for k in range(-3, 4):
+            cand = yaw + k * math.pi
+            if abs(_wrap(az - cand - math.pi / 4) - _wrap(az - best - math.pi / 4)) > 1e-12 and abs(
+                    _wrap(az - cand - math.pi / 4)) < abs(_wrap(az - best - math.pi / 4)):
+                best = cand
+        # keep the numeric value close to the current yaw so that interpolation turns the short way
+        return best + 2 * math.pi * round((self.yaw - best) / (2 * math.pi))
+
+    def grip(self, width: float, force: float | None = None, min_steps: int = 0) -> GripResult:
+        """Drive both fingers toward a gap of `width` with force-limited motors; stop when they rest."""
+        if not (0.0 <= width <= MAX_FINGER_WIDTH):
+            raise ValueError(f"width: expected 0..{MAX_FINGER_WIDTH} m, got {width!r}")
+        p = self.params
+        self._command_fingers(width / 2, p.finger_force if force is None else force)
+        gap = self.finger_gap()
+        steps = 0
+        still = 0
+        for _ in range(p.grip_steps):
+            self.world.step(1)
+            steps += 1
+            g = self.finger_gap()
+            still = still + 1 if abs(g - gap) < 2e-5 else 0
+            gap = g
+            if steps >= min_steps and (abs(gap - width) < 5e-4 or still >= 4):
+                break
+        return GripResult(gap, steps)
+
+    def hold(self, steps: int) -> None:
+        """Keep the current motor targets for `steps` physics steps."""
+        self.world.step(steps)
+
+
+def _wrap(a: float) -> float:
+    """An angle wrapped into [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
