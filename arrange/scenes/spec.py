@@ -1,0 +1,224 @@
+"""The data of a scene: object kinds, slots (squares, compartments), objects, fixtures and the scene spec.
+
+A `SceneSpec` is pure data (no simulator): what lies where, which slots exist and which
+type each takes. `SceneSpec.problem` turns item positions (from perception, or from the
+spec itself in tests) into an `arrange-problem/1` `Problem` whose placeholders are the slots.
+`BuiltScene` holds the body ids of a spec loaded into a `World`; body ids never leave
+arrange/sim, arrange/scenes, arrange/execute.py and arrange/verify.py.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from arrange.problem import Item, Placeholder, Problem
+
+REST_XY: tuple[float, float] = (0.25, 0.0)  # the tool's rest point, start and end of every tour
+
+Vec3 = tuple[float, float, float]
+Color = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ObjectKind:
+    """One kind of object (a chess piece type, a packing class) with the numbers a grasp needs.
+
+    `height`: top of the object above its base (m). `width`: its size across the fingers at
+    `grasp_z` (m). `grasp_z`: height above the base at which to close the fingers.
+    `base_width`: diameter of the circle that holds its footprint (for spacing and slots).
+    `max_width`: the widest horizontal extent anywhere on the object (how far to open before
+    descending over it). `symmetric`: True if any yaw gives the same grasp width.
+    """
+
+    type: str
+    urdf: str  # path relative to assets/
+    height: float
+    width: float
+    grasp_z: float
+    color: Color
+    base_width: float = 0.0
+    max_width: float = 0.0
+    mass: float = 0.0
+    symmetric: bool = True
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.type:
+            raise ValueError("ObjectKind.type: expected a non-empty type name")
+        for name in ("height", "width"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and 0 < v < 0.5):
+                raise ValueError(f"ObjectKind({self.type}).{name}: expected 0 < {name} < 0.5 m, got {v!r}")
+        if not (0 < self.grasp_z <= self.height):
+            raise ValueError(f"ObjectKind({self.type}).grasp_z: expected 0 < grasp_z <= height, got {self.grasp_z!r}")
+        if len(self.color) != 3 or not all(0.0 <= c <= 1.0 for c in self.color):
+            raise ValueError(f"ObjectKind({self.type}).color: expected 3 values in 0..1, got {self.color!r}")
+
+
+@dataclass(frozen=True)
+class Slot:
+    """A placeholder: a chess square or a tray compartment that takes one object of `type`.
+
+    `pos` is the centre of the surface an object stands on (world frame, m); `size` the inner
+    size along x and y (m).
+    """
+
+    name: str
+    type: str
+    pos: Vec3
+    size: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """An object of the scene: its kind, the centre of its base (world frame, m) and yaw (rad).
+
+    For the conveyor, `pos` is where the object stands while its `section` is in the pick
+    window; it starts further up the belt (see `arrange.scenes.conveyor`).
+    """
+
+    type: str
+    pos: Vec3
+    yaw: float = 0.0
+    section: int = 0
+
+
+@dataclass(frozen=True)
+class Fixture:
+    """A fixed (or jointed) body of the scene: a board, a tray compartment, the belt."""
+
+    name: str
+    urdf: str  # path relative to assets/
+    pos: Vec3
+    yaw: float = 0.0
+    fixed: bool = True
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """A sampled scene: objects, slots, kinds and fixtures, plus what the target is.
+
+    `target` is the FEN placement for chess and "" otherwise; `extras` holds scene-specific
+    numbers (for the conveyor: belt pitch, window, travel), all plain data.
+    """
+
+    name: str
+    objects: tuple[SceneObject, ...]
+    slots: tuple[Slot, ...]
+    kinds: Mapping[str, ObjectKind]
+    seed: int
+    fixtures: tuple[Fixture, ...] = ()
+    target: str = ""
+    start: tuple[float, float] = REST_XY
+    end: tuple[float, float] = REST_XY
+    extras: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kinds", MappingProxyType(dict(self.kinds)))
+        object.__setattr__(self, "extras", MappingProxyType(dict(self.extras)))
+        for k, ob in enumerate(self.objects):
+            if ob.type not in self.kinds:
+                raise ValueError(f"objects[{k}].type: {ob.type!r} is not one of the kinds {sorted(self.kinds)}")
+        for k, sl in enumerate(self.slots):
+            if sl.type not in self.kinds:
+                raise ValueError(f"slots[{k}].type: {sl.type!r} is not one of the kinds {sorted(self.kinds)}")
+        names = [s.name for s in self.slots]
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise ValueError(f"slots: duplicate slot names {dup}")
+
+    # --- views -----------------------------------------------------------
+    @property
+    def sections(self) -> tuple[int, ...]:
+        """The distinct sections of the objects, in order."""
+        return tuple(sorted({ob.section for ob in self.objects}))
+
+    def slot_index(self, name: str) -> int:
+        """Index of the slot called `name` (e.g. "e1"); ValueError naming it if absent."""
+        for k, sl in enumerate(self.slots):
+            if sl.name == name:
+                return k
+        raise ValueError(f"slot name: {name!r} is not a slot of scene {self.name!r}")
+
+    def kind_of(self, k: int) -> ObjectKind:
+        """The kind of object `k`."""
+        return self.kinds[self.objects[k].type]
+
+    # --- problems --------------------------------------------------------
+    def problem(
+        self,
+        item_xy: Sequence[Sequence[float]],
+        item_types: Sequence[str],
+        item_sections: Sequence[int] | None = None,
+        slot_indices: Sequence[int] | None = None,
+        name: str | None = None,
+    ) -> Problem:
+        """An `arrange-problem/1` problem: the given items, the slots as placeholders, start/end at rest.
+
+        Placeholder k is `slots[slot_indices[k]]` (all slots, in order, by default); give a subset
+        to leave out slots that are already filled (the conveyor's later sections).
+        """
+        if len(item_xy) != len(item_types):
+            raise ValueError(f"item_types: expected {len(item_xy)} types (one per item), got {len(item_types)}")
+        if item_sections is not None and len(item_sections) != len(item_xy):
+            raise ValueError(f"item_sections: expected {len(item_xy)} sections, got {len(item_sections)}")
+        items = []
+        for k, (xy, t) in enumerate(zip(item_xy, item_types, strict=True)):
+            if len(xy) < 2 or not all(math.isfinite(float(c)) for c in xy[:2]):
+                raise ValueError(f"item_xy[{k}]: expected a finite (x, y), got {xy!r}")
+            if t not in self.kinds:
+                raise ValueError(f"item_types[{k}]: {t!r} is not one of the kinds {sorted(self.kinds)}")
+            sec = 0 if item_sections is None else int(item_sections[k])
+            items.append(Item((float(xy[0]), float(xy[1])), t, sec))
+        idx = range(len(self.slots)) if slot_indices is None else list(slot_indices)
+        phs = []
+        for k in idx:
+            if not (0 <= k < len(self.slots)):
+                raise ValueError(f"slot_indices: {k!r} is not a slot index (0..{len(self.slots) - 1})")
+            sl = self.slots[k]
+            phs.append(Placeholder((sl.pos[0], sl.pos[1]), sl.type))
+        return Problem(tuple(items), tuple(phs), self.start, self.end, self.name if name is None else name)
+
+    def nominal_problem(self, section: int | None = None) -> Problem:
+        """The problem with the spec's own object positions (tests, benchmarks; not perception).
+
+        With `section` only that section's objects are items, all slots stay placeholders.
+        """
+        obs = [ob for ob in self.objects if section is None or ob.section == section]
+        if not obs:
+            raise ValueError(f"section: scene {self.name!r} has no objects in section {section!r}")
+        return self.problem(
+            [ob.pos[:2] for ob in obs], [ob.type for ob in obs], [ob.section for ob in obs]
+        )
+
+
+@dataclass(frozen=True)
+class BuiltScene:
+    """A spec loaded into a world: body ids of the objects (in spec order) and of the fixtures.
+
+    `joints` maps a fixture name to the index of its one moving joint (the belt), if any.
+    """
+
+    spec: SceneSpec
+    object_ids: tuple[int, ...]
+    fixture_ids: Mapping[str, int]
+    joints: Mapping[str, int] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ObjectPose:
+    """Ground truth pose of one object: base centre (m), yaw (rad), tilt from upright (rad)."""
+
+    pos: Vec3
+    orn: tuple[float, float, float, float]
+    yaw: float
+    tilt: float
+
+    @property
+    def upright(self) -> bool:
+        """Standing on its base: tilt below 10 degrees."""
+        return self.tilt < math.radians(10.0)

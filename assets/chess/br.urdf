@@ -1,0 +1,32 @@
+<?xml version="1.0"?>
+<robot name="br">
+  <link name="base">
+    <contact>
+      <lateral_friction value="1.2"/>
+      <spinning_friction value="0.003"/>
+      <rolling_friction value="0.0002"/>
+    </contact>
+    <inertial>
+      <origin xyz="0 0 0.000731" rpy="0 0 0"/>
+      <mass value="0.035"/>
+      <inertia ixx="2.5113e-05" ixy="0" ixz="0" iyy="2.5113e-05" iyz="0" izz="3.5911e-06"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="../meshes/rook.obj" scale="1 1 1"/></geometry>
+      <material name="br_mat"><color rgba="0.12 0.12 0.14 1"/></material>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.004" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.016" length="0.008"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.0225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0125" length="0.029"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.0435" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0145" length="0.013"/></geometry>
+    </collision>
+  </link>
+</robot>

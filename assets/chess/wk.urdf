@@ -1,0 +1,36 @@
+<?xml version="1.0"?>
+<robot name="wk">
+  <link name="base">
+    <contact>
+      <lateral_friction value="1.2"/>
+      <spinning_friction value="0.003"/>
+      <rolling_friction value="0.0002"/>
+    </contact>
+    <inertial>
+      <origin xyz="0 0 0.001374" rpy="0 0 0"/>
+      <mass value="0.05"/>
+      <inertia ixx="6.2143e-05" ixy="0" ixz="0" iyy="6.2143e-05" iyz="0" izz="5.6019e-06"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="../meshes/king.obj" scale="1 1 1"/></geometry>
+      <material name="wk_mat"><color rgba="0.95 0.93 0.86 1"/></material>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.0045" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.018" length="0.009"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.0275" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0135" length="0.037"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.059" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0125" length="0.026"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.0785" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.003" length="0.013"/></geometry>
+    </collision>
+  </link>
+</robot>
