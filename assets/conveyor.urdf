@@ -10,7 +10,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 0.0095" rpy="0 0 0"/>
-      <geometry><box size="0.27 1.8 0.019"/></geometry>
+      <geometry><box size="0.26 1.8 0.019"/></geometry>
       <material name="frame"/>
     </visual>
   </link>
@@ -22,16 +22,16 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="4"/>
-      <inertia ixx="3.0000e+00" ixy="0" ixz="0" iyy="2.0867e-02" iyz="0" izz="3.0208e+00"/>
+      <inertia ixx="3.0000e+00" ixy="0" ixz="0" iyy="1.9233e-02" iyz="0" izz="3.0192e+00"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.25 3 0.01"/></geometry>
+      <geometry><box size="0.24 3 0.01"/></geometry>
       <material name="belt"/>
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><box size="0.25 3 0.01"/></geometry>
+      <geometry><box size="0.24 3 0.01"/></geometry>
     </collision>
   </link>
   <joint name="belt" type="prismatic">

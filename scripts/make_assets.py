@@ -18,6 +18,7 @@ import trimesh
 from arrange.scenes import kinds as K
 
 SECTIONS = 48  # facets around a revolved profile
+CONVEX_MARGIN = 0.001  # Bullet grows convex mesh hulls by this collision margin
 CM = 0.01
 
 
@@ -167,11 +168,15 @@ def piece_mesh(letter: str) -> trimesh.Trimesh:
     raise ValueError(f"piece letter: unknown {letter!r}")
 
 
-def pack_mesh(name: str) -> trimesh.Trimesh:
-    """The visual mesh of one packing object (base at z = 0)."""
+def pack_mesh(name: str, inset: float = 0.0) -> trimesh.Trimesh:
+    """The visual mesh of one packing object (base at z = 0), optionally shrunk by `inset` on every face."""
     d = K.PACK_DESIGNS[name]
     meshes = []
-    for p in d.parts:
+    for p0 in d.parts:
+        p = p0
+        if inset:
+            r = p0.radius - inset / math.cos(math.pi / 6) if p0.shape == "hexagon" else p0.radius - inset
+            p = K.Part(p0.shape, p0.z0 + inset, p0.z1 - inset, r, p0.sx - 2 * inset, p0.sy - 2 * inset)
         h = p.z1 - p.z0
         if p.shape == "box":
             m = trimesh.creation.box(extents=(p.sx, p.sy, h))
@@ -202,7 +207,7 @@ def mass_properties(parts: tuple[K.Part, ...], mass: float) -> tuple[float, tupl
     w = np.array([p.volume * p.density for p in parts])
     masses = mass * w / w.sum()
     zc = [(p.z0 + p.z1) / 2 for p in parts]
-    com = float(np.dot(masses, zc))
+    com = float(np.dot(masses, zc)) / mass
     ixx = iyy = izz = 0.0
     for m, p, z in zip(masses, parts, zc, strict=True):
         h = p.z1 - p.z0
@@ -232,7 +237,7 @@ def collision_xml(p: K.Part, mesh_file: str) -> str:
         geom = f'<cylinder radius="{f(p.radius)}" length="{f(h)}"/>'
     elif p.shape == "box":
         geom = f'<box size="{f(p.sx)} {f(p.sy)} {f(h)}"/>'
-    else:  # a convex prism: its own visual mesh is exactly convex, so the hull is exact
+    else:  # a convex prism mesh, inset by Bullet's convex margin so that it collides at its true size
         return (f'    <collision>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
                 f'      <geometry><mesh filename="{mesh_file}" scale="1 1 1"/></geometry>\n    </collision>\n')
     return (f'    <collision>\n      <origin xyz="0 0 {f(zc)}" rpy="0 0 0"/>\n'
@@ -242,7 +247,8 @@ def collision_xml(p: K.Part, mesh_file: str) -> str:
 def object_urdf(name: str, mesh_file: str, color: tuple[float, float, float], d: K.Design) -> str:
     """A one-link URDF: visual mesh, primitive collision parts, inertia from the parts, friction."""
     com, (ixx, iyy, izz) = mass_properties(d.parts, d.mass)
-    cols = "".join(collision_xml(p, mesh_file) for p in d.parts)
+    hull_file = mesh_file.replace(".obj", "_collision.obj")
+    cols = "".join(collision_xml(p, hull_file) for p in d.parts)
     return (
         f'<?xml version="1.0"?>\n<robot name="{name}">\n  <link name="base">\n'
         f'    <contact>\n      <lateral_friction value="{f(K.LATERAL_FRICTION)}"/>\n'
@@ -369,6 +375,10 @@ def make_all(out: Path) -> list[Path]:
             written.append(p)
     for name, d in K.PACK_DESIGNS.items():
         write_obj(pack_mesh(name), out / "meshes" / f"{name}.obj", name)
+        if any(p.shape == "hexagon" for p in d.parts):
+            hull = out / "meshes" / f"{name}_collision.obj"
+            write_obj(pack_mesh(name, inset=CONVEX_MARGIN), hull, f"{name} collision hull (inset {CONVEX_MARGIN} m)")
+            written.append(hull)
         p = out / "objects" / f"{name}.urdf"
         write(p, object_urdf(name, f"../meshes/{name}.obj", K.PACK_COLORS[name], d))
         written += [out / "meshes" / f"{name}.obj", p]

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.00076" rpy="0 0 0"/>
+      <origin xyz="0 0 0.021701" rpy="0 0 0"/>
       <mass value="0.035"/>
-      <inertia ixx="2.9958e-05" ixy="0" ixz="0" iyy="2.9958e-05" iyz="0" izz="3.1368e-06"/>
+      <inertia ixx="1.4610e-05" ixy="0" ixz="0" iyy="1.4610e-05" iyz="0" izz="3.1368e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

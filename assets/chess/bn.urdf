@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.00074" rpy="0 0 0"/>
+      <origin xyz="0 0 0.021132" rpy="0 0 0"/>
       <mass value="0.035"/>
-      <inertia ixx="2.6485e-05" ixy="0" ixz="0" iyy="2.6485e-05" iyz="0" izz="3.2590e-06"/>
+      <inertia ixx="1.1931e-05" ixy="0" ixz="0" iyy="1.1931e-05" iyz="0" izz="3.2590e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.001374" rpy="0 0 0"/>
+      <origin xyz="0 0 0.027488" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="6.2143e-05" ixy="0" ixz="0" iyy="6.2143e-05" iyz="0" izz="5.6019e-06"/>
+      <inertia ixx="2.8046e-05" ixy="0" ixz="0" iyy="2.8046e-05" iyz="0" izz="5.6019e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.000371" rpy="0 0 0"/>
+      <origin xyz="0 0 0.014831" rpy="0 0 0"/>
       <mass value="0.025"/>
-      <inertia ixx="1.0546e-05" ixy="0" ixz="0" iyy="1.0546e-05" iyz="0" izz="1.8903e-06"/>
+      <inertia ixx="5.3187e-06" ixy="0" ixz="0" iyy="5.3187e-06" iyz="0" izz="1.8903e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

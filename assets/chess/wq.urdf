@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.001332" rpy="0 0 0"/>
+      <origin xyz="0 0 0.029597" rpy="0 0 0"/>
       <mass value="0.045"/>
-      <inertia ixx="6.3403e-05" ixy="0" ixz="0" iyy="6.3403e-05" iyz="0" izz="4.8239e-06"/>
+      <inertia ixx="2.7452e-05" ixy="0" ixz="0" iyy="2.7452e-05" iyz="0" izz="4.8239e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.000731" rpy="0 0 0"/>
+      <origin xyz="0 0 0.020882" rpy="0 0 0"/>
       <mass value="0.035"/>
-      <inertia ixx="2.5113e-05" ixy="0" ixz="0" iyy="2.5113e-05" iyz="0" izz="3.5911e-06"/>
+      <inertia ixx="1.0901e-05" ixy="0" ixz="0" iyy="1.0901e-05" iyz="0" izz="3.5911e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

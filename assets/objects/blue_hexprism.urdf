@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.00056" rpy="0 0 0"/>
+      <origin xyz="0 0 0.016" rpy="0 0 0"/>
       <mass value="0.035"/>
-      <inertia ixx="1.3236e-05" ixy="0" ixz="0" iyy="1.3236e-05" iyz="0" izz="3.8111e-06"/>
+      <inertia ixx="4.8922e-06" ixy="0" ixz="0" iyy="4.8922e-06" iyz="0" izz="3.8111e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -18,7 +18,7 @@
     </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="../meshes/blue_hexprism.obj" scale="1 1 1"/></geometry>
+      <geometry><mesh filename="../meshes/blue_hexprism_collision.obj" scale="1 1 1"/></geometry>
     </collision>
   </link>
 </robot>

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.00063" rpy="0 0 0"/>
+      <origin xyz="0 0 0.018" rpy="0 0 0"/>
       <mass value="0.035"/>
-      <inertia ixx="1.6309e-05" ixy="0" ixz="0" iyy="1.6309e-05" iyz="0" izz="3.9375e-06"/>
+      <inertia ixx="5.7488e-06" ixy="0" ixz="0" iyy="5.7488e-06" iyz="0" izz="3.9375e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.000525" rpy="0 0 0"/>
+      <origin xyz="0 0 0.015" rpy="0 0 0"/>
       <mass value="0.035"/>
-      <inertia ixx="1.1481e-05" ixy="0" ixz="0" iyy="1.1481e-05" iyz="0" izz="3.0450e-06"/>
+      <inertia ixx="4.1475e-06" ixy="0" ixz="0" iyy="4.1475e-06" iyz="0" izz="3.0450e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

@@ -1,0 +1,133 @@
+"""The packing scene: N objects of K classes scattered on the table, a tray of typed compartments.
+
+Every class has at least 2 objects (a random split of N) and 1..3 spare compartments (drawn
+per class, configurable). The tray is placed at random so that every compartment centre is
+0.30 to 0.60 m from the arm base and clear of the rest point; the objects lie 0.25 to 0.75 m
+from the base with x >= 0, not on the tray nor within 3 cm of it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from arrange.scenes import kinds as K
+from arrange.scenes import tray
+from arrange.scenes.common import SceneError, build_spec, check_int, check_range, scatter, seed_label, split_counts
+from arrange.scenes.spec import REST_XY, BuiltScene, SceneObject, SceneSpec
+
+if TYPE_CHECKING:
+    from arrange.sim.world import World
+
+
+@dataclass(frozen=True)
+class Config:
+    """Packing scene settings (lengths in m)."""
+
+    n_objects: int = 12
+    n_classes: int = 4
+    classes: tuple[str, ...] = K.PACK_CLASSES  # the classes drawn from
+    rows: tuple[int, int] = (3, 5)  # tray rows, drawn in this range
+    spares: tuple[int, int] = (1, 3)  # spare compartments per class, drawn in this range
+    r_min: float = 0.25
+    r_max: float = 0.75
+    x_min: float = 0.0
+    tray_r: tuple[float, float] = (0.30, 0.60)  # distance range of every compartment centre
+    tray_clearance: float = 0.03  # objects' footprints keep this far from the tray
+    rest_clearance: float = 0.05  # the tray keeps this far from the rest point
+    min_dist: float = 0.065
+    random_yaw: bool = True
+
+    def __post_init__(self) -> None:
+        c = "packing.Config"
+        check_int(c, "n_classes", self.n_classes, 1, len(K.PACK_CLASSES))
+        check_int(c, "n_objects", self.n_objects, 2 * self.n_classes, 30)
+        if not self.classes or any(x not in K.PACK_KINDS for x in self.classes):
+            raise ValueError(f"{c}.classes: expected names from {list(K.PACK_CLASSES)}, got {self.classes!r}")
+        if len(set(self.classes)) < self.n_classes:
+            raise ValueError(f"{c}.classes: {self.classes!r} has fewer than n_classes={self.n_classes} distinct names")
+        _check_pair(c, "rows", self.rows, 1, 8)
+        _check_pair(c, "spares", self.spares, 0, 6)
+        check_range(c, "r_min", self.r_min, 0.15, 0.85)
+        check_range(c, "r_max", self.r_max, self.r_min, 0.9)
+        check_range(c, "x_min", self.x_min, -0.5, 0.6)
+        check_range(c, "tray_r[0]", self.tray_r[0], 0.2, 0.8)
+        check_range(c, "tray_r[1]", self.tray_r[1], self.tray_r[0], 0.85)
+        check_range(c, "tray_clearance", self.tray_clearance, 0.0, 0.2)
+        check_range(c, "rest_clearance", self.rest_clearance, 0.0, 0.2)
+        check_range(c, "min_dist", self.min_dist, 0.045, 0.2)
+
+
+def _check_pair(c: str, name: str, v: tuple[int, int], lo: int, hi: int) -> None:
+    if len(v) != 2:
+        raise ValueError(f"{c}.{name}: expected (low, high), got {v!r}")
+    check_int(c, f"{name}[0]", v[0], lo, hi)
+    check_int(c, f"{name}[1]", v[1], v[0], hi)
+
+
+def draw_classes(rng: np.random.Generator, cfg: Config) -> list[tuple[str, int, int]]:
+    """(class, objects, spares) for the drawn classes, in the order of `cfg.classes`."""
+    pick = sorted(rng.choice(len(cfg.classes), size=cfg.n_classes, replace=False).tolist())
+    names = [cfg.classes[k] for k in pick]
+    counts = split_counts(rng, cfg.n_objects, cfg.n_classes, 2, "packing.Config.n_objects")
+    spares = rng.integers(cfg.spares[0], cfg.spares[1] + 1, size=cfg.n_classes).tolist()
+    return [(n, k, int(s)) for n, k, s in zip(names, counts, spares, strict=True)]
+
+
+def place_tray(
+    rng: np.random.Generator, cells: tuple[tray.Cell, ...], cfg: Config, tries: int = 20000
+) -> tuple[float, float]:
+    """A random (x0, y0) for cell (0, 0) such that every centre is within `tray_r` and clear of the rest point."""
+    rows = 1 + max(c.row for c in cells)
+    cols = tray.n_columns(cells)
+    lo, hi = cfg.tray_r
+    for _ in range(tries):
+        x0 = float(rng.uniform(-hi, hi - K.SQUARE * (rows - 1)))
+        y0 = float(rng.uniform(-hi, hi - K.SQUARE * (cols - 1)))
+        ok = all(lo <= math.hypot(*tray.centre(c, x0, y0)) <= hi for c in cells)
+        if ok and x0 >= cfg.x_min and tray.rect_distance(*REST_XY, tray.outline(cells, x0, y0)) >= cfg.rest_clearance:
+            return x0, y0
+    raise SceneError(
+        f"packing.Config: a tray of {rows} rows x {cols} columns does not fit with every compartment "
+        f"{lo}..{hi} m from the base; use fewer objects or spares, or more rows"
+    )
+
+
+def sample(rng: np.random.Generator, config: Config | None = None) -> SceneSpec:
+    """Draw classes, counts, tray layout and position, and object positions from `rng` only."""
+    cfg = config or Config()
+    drawn = draw_classes(rng, cfg)
+    rows = int(rng.integers(cfg.rows[0], cfg.rows[1] + 1))
+    cells = tray.grid([(n, k + s) for n, k, s in drawn], rows)
+    x0, y0 = place_tray(rng, cells, cfg)
+    slots, fixtures = tray.slots_and_fixtures(cells, x0, y0)
+    rect = tray.outline(cells, x0, y0)
+    types = [n for n, k, _ in drawn for _ in range(k)]
+    types = [types[int(i)] for i in rng.permutation(len(types))]
+    kinds = {n: K.PACK_KINDS[n] for n, _, _ in drawn}
+    radii = [kinds[t].base_width / 2 for t in types]
+
+    def inside(x: float, y: float, r: float) -> bool:
+        d = math.hypot(x, y)
+        clear = tray.rect_distance(x, y, rect) >= cfg.tray_clearance + r
+        return cfg.r_min <= d <= cfg.r_max and x >= cfg.x_min and clear
+
+    pts = scatter(rng, radii, (cfg.x_min, cfg.r_max, -cfg.r_max, cfg.r_max), inside, cfg.min_dist,
+                  "packing.Config (objects around the tray)")
+    yaws = rng.uniform(-math.pi, math.pi, len(types)) if cfg.random_yaw else np.zeros(len(types))
+    objects = tuple(SceneObject(t, (x, y, 0.0), float(a)) for t, (x, y), a in zip(types, pts, yaws, strict=True))
+    return SceneSpec(name="packing", objects=objects, slots=slots, kinds=kinds, seed=seed_label(rng),
+                     fixtures=fixtures, extras={"tray_rows": rows, "tray_outline": rect})
+
+
+def build(world: World, spec: SceneSpec) -> BuiltScene:
+    """Load the table, the tray cells and the objects."""
+    return build_spec(world, spec)
+
+
+def target_of(spec: SceneSpec) -> dict[str, str]:
+    """The target as a map from compartment name to class (what `report.json` lists)."""
+    return {s.name: s.type for s in spec.slots}
