@@ -1,0 +1,115 @@
+"""Classify detected objects against calibrated references: one diagonal Gaussian per type over the features.
+
+The references come from rendering every asset at many places in the image (`python -m
+arrange.perception.calibrate`), stored in `calibration.json` beside this module; nothing at run time
+comes from the simulator. A detection far from every reference, or between two, is left unclassified.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+CALIBRATION_FILE = Path(__file__).with_name("calibration.json")
+CALIBRATION_FORMAT = "arrange-perception-calibration/1"
+# per-feature floors of the spread, so that one very repeatable feature does not dominate
+STD_FLOOR = {"top": 0.0012, "h90": 0.0015, "h50": 0.002, "radius": 0.0015, "cap_radius": 0.0015,
+             "bright": 0.06, "chroma_r": 0.015, "chroma_g": 0.015}
+MAX_DISTANCE = 6.0  # normalised distance (root of the squared z-sum) beyond which a blob is unknown
+
+
+class CalibrationError(RuntimeError):
+    """The calibration file is missing or does not fit the detector."""
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Per-type mean and spread of each feature, with the features' names and the camera it was made with."""
+
+    types: tuple[str, ...]
+    features: tuple[str, ...]
+    mean: np.ndarray = field(repr=False)  # types x features
+    std: np.ndarray = field(repr=False)
+    samples: tuple[int, ...] = ()
+    camera: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        shape = (len(self.types), len(self.features))
+        for name in ("mean", "std"):
+            a = getattr(self, name)
+            if a.shape != shape:
+                raise ValueError(f"Calibration.{name}: expected shape {shape}, got {a.shape}")
+        if np.any(self.std <= 0):
+            raise ValueError("Calibration.std: every spread must be positive")
+
+    def to_json(self) -> dict:
+        return {"format": CALIBRATION_FORMAT, "features": list(self.features), "camera": self.camera,
+                "types": {t: {"mean": [round(float(x), 6) for x in self.mean[i]],
+                              "std": [round(float(x), 6) for x in self.std[i]],
+                              "samples": int(self.samples[i]) if self.samples else 0}
+                          for i, t in enumerate(self.types)}}
+
+    @classmethod
+    def from_json(cls, data: dict) -> Calibration:
+        if data.get("format") != CALIBRATION_FORMAT:
+            raise CalibrationError(f"format: expected {CALIBRATION_FORMAT!r}, got {data.get('format')!r}")
+        types = tuple(data["types"])
+        return cls(types=types, features=tuple(data["features"]),
+                   mean=np.array([data["types"][t]["mean"] for t in types], float),
+                   std=np.array([data["types"][t]["std"] for t in types], float),
+                   samples=tuple(int(data["types"][t].get("samples", 0)) for t in types),
+                   camera=dict(data.get("camera", {})))
+
+
+@lru_cache(maxsize=4)
+def _load(path: str) -> Calibration:
+    p = Path(path)
+    if not p.exists():
+        raise CalibrationError(f"calibration file not found: {p} (run `python -m arrange.perception.calibrate`)")
+    return Calibration.from_json(json.loads(p.read_text()))
+
+
+def load_calibration(path: str | Path | None = None) -> Calibration:
+    """The calibration stored beside this module (or at `path`)."""
+    return _load(str(path or CALIBRATION_FILE))
+
+
+@dataclass(frozen=True)
+class Classification:
+    """The class of a detection: `label` None when unknown; `best` is the nearest type even then."""
+
+    label: str | None
+    confidence: float
+    best: str
+    distance: float
+    reason: str = ""
+
+
+def classify(features: np.ndarray, cal: Calibration, classes: tuple[str, ...] | None = None,
+             min_confidence: float = 0.5, max_distance: float = MAX_DISTANCE) -> Classification:
+    """Nearest type by normalised distance; confidence = posterior of the best type among the allowed ones."""
+    if len(features) != len(cal.features):
+        raise CalibrationError(f"features: expected {len(cal.features)} values, got {len(features)}")
+    idx = list(range(len(cal.types))) if classes is None else [cal.types.index(c) for c in classes
+                                                               if c in cal.types]
+    if not idx:
+        raise CalibrationError(f"classes: none of {classes!r} is calibrated (have {cal.types})")
+    z = (features[None, :] - cal.mean[idx]) / cal.std[idx]
+    d2 = np.sum(z * z, axis=1)
+    order = np.argsort(d2)
+    best = int(order[0])
+    ll = -0.5 * (d2 - d2[best])
+    post = float(1.0 / np.sum(np.exp(ll)))
+    dist = math.sqrt(float(d2[best]))
+    name = cal.types[idx[best]]
+    if dist > max_distance:
+        return Classification(None, post, name, dist, f"unlike every calibrated type (distance {dist:.1f})")
+    if post < min_confidence:
+        second = cal.types[idx[int(order[1])]]
+        return Classification(None, post, name, dist, f"ambiguous between {name} and {second} ({post:.2f})")
+    return Classification(name, post, name, dist)

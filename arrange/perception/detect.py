@@ -1,0 +1,252 @@
+"""Find objects in an RGB-D frame: height above the background surfaces, top-view clustering, features, class.
+
+Steps: metric depth -> world height map; the background surface (table, board, tray floor, belt) is the
+grey opening of the height map with a window wider than any object, so anything narrow and high is an
+object; object pixels are back-projected and binned into an orthographic top-view grid, where leaning
+(perspective) silhouettes collapse onto their footprints; touching objects are split there by a distance
+transform and watershed; each object gets features (height percentiles, footprint, top-cap size, colour
+relative to the table) and a class from the calibrated references (`classify`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from arrange.perception.classify import Calibration, Classification, classify, load_calibration
+from arrange.sim.camera_model import CameraSpec, Frame, backproject_arrays
+
+FEATURES = ("top", "h90", "h50", "radius", "cap_radius", "bright", "chroma_r", "chroma_g")
+
+
+@dataclass(frozen=True)
+class DetectParams:
+    """Thresholds of the detector (metres unless noted) and the classes the scene can contain."""
+
+    min_height: float = 0.018  # an object core rises this high above its support (board, walls: 1 cm)
+    edge_height: float = 0.004  # lower pixels next to a core still belong to the object's footprint
+    footprint_reach: float = 0.012  # how far a footprint extends sideways beyond its core
+    occluder_z: float = 0.15  # anything above this world height is not an object (the arm)
+    background_size: float = 0.075  # opening window, wider than any object
+    cell: float = 0.002  # top-view grid cell
+    split_depth: float = 0.005  # watershed markers: top-view points at least this far inside the footprint
+    min_area: float = 2.0e-4  # smaller blobs are noise (m^2 of footprint)
+    cap_depth: float = 0.006  # the top cap: points within this of the object's top
+    x_range: tuple[float, float] = (-0.2, 1.0)  # top-view grid extent (world x)
+    y_range: tuple[float, float] = (-1.0, 1.0)
+    classes: tuple[str, ...] | None = None  # restrict classification to these types (None: all calibrated)
+    min_confidence: float = 0.5
+    calibration: Calibration | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in ("min_height", "edge_height", "footprint_reach", "background_size", "cell", "split_depth",
+                     "min_area", "cap_depth"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and v > 0):
+                raise ValueError(f"{name}: expected a positive number, got {v!r}")
+        if self.edge_height >= self.min_height:
+            raise ValueError(f"edge_height: expected below min_height ({self.min_height}), got {self.edge_height!r}")
+        if not (0.0 <= self.min_confidence <= 1.0):
+            raise ValueError(f"min_confidence: expected 0..1, got {self.min_confidence!r}")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One object seen in the frame (pixel-domain facts plus its features and class).
+
+    `cap_uv` / `cap_depth`: pixels of its top cap and their depths (what `locate` back-projects);
+    `support_z`: the surface it stands on; `partial`: it touches the image border or an occluder.
+    """
+
+    pixel: tuple[float, float]
+    n_pixels: int
+    cap_uv: np.ndarray = field(repr=False)
+    cap_depth: np.ndarray = field(repr=False)
+    support_z: float
+    height: float
+    footprint_area: float
+    features: np.ndarray = field(repr=False)
+    color: tuple[float, float, float]
+    classification: Classification
+    partial: bool = False
+    occluded: bool = False
+
+    @property
+    def label(self) -> str | None:
+        return self.classification.label
+
+    @property
+    def confidence(self) -> float:
+        return self.classification.confidence
+
+
+@dataclass(frozen=True)
+class Detections:
+    """All objects of one frame, and the frame size and table brightness they were measured against."""
+
+    items: tuple[Detection, ...]
+    image_size: tuple[int, int]  # (width, height)
+    table_brightness: float
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+
+@lru_cache(maxsize=8)
+def _rays(spec: CameraSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Per-pixel world z-component of the unit-depth ray (H x W float32) and the pixel grid, for a camera."""
+    k = spec.intrinsics()
+    r = spec.pose()[:3, :3]
+    vv, uu = np.mgrid[0 : spec.height, 0 : spec.width].astype(np.float32)
+    rz = (r[2, 0] * (uu - k[0, 2]) / k[0, 0] + r[2, 1] * (vv - k[1, 2]) / k[1, 1] + r[2, 2]).astype(np.float32)
+    return rz, np.stack([uu, vv], axis=-1)
+
+
+def _pixel_size(spec: CameraSpec) -> float:
+    """Size of a pixel on the table (m), at the distance of the optical axis' hit point."""
+    eye = np.asarray(spec.eye, float)
+    return float(eye[2] / max(1e-6, -spec.pose()[2, 2])) / spec.focal
+
+
+def height_map(frame: Frame) -> np.ndarray:
+    """World z of every pixel (H x W float32)."""
+    rz, _ = _rays(frame.spec)
+    return (np.float32(frame.pose[2, 3]) + frame.depth * rz).astype(np.float32)
+
+
+def background_surface(hmap: np.ndarray, window_px: int) -> np.ndarray:
+    """Grey opening of the height map: the surfaces wider than the window (table, board, tray floor, belt)."""
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (window_px, window_px))
+    return cv2.morphologyEx(hmap, cv2.MORPH_OPEN, kernel)
+
+
+def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
+    """Detect, split, measure and classify every object in the frame (no simulator data used)."""
+    p = params or DetectParams()
+    cal = p.calibration if p.calibration is not None else load_calibration()
+    spec = frame.spec
+    h, w = spec.height, spec.width
+    px = _pixel_size(spec)
+    hmap = cv2.medianBlur(height_map(frame), 3)
+    win = max(3, int(round(p.background_size / px)) | 1)
+    support = background_surface(cv2.medianBlur(hmap, 5), win)
+    rel = hmap - support
+    occ = hmap > p.occluder_z
+    core = (rel > p.min_height) & ~occ
+    reach = max(1, int(round(p.footprint_reach / px)))
+    near_core = cv2.dilate(core.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1,) * 2))
+    fg = (rel > p.edge_height) & (near_core > 0) & ~occ
+    table = ~fg & ~occ & (np.abs(rel) < 0.002)
+    rgbf = frame.rgb.astype(np.float32)
+    bright = rgbf.sum(axis=2)
+    table_b = float(np.median(bright[table])) if table.any() else 1.0
+
+    vv, uu = np.nonzero(fg)
+    if vv.size == 0:
+        return Detections((), (w, h), table_b)
+    d = frame.depth[vv, uu].astype(np.float64)
+    pts = backproject_arrays(uu.astype(np.float64), vv.astype(np.float64), d, frame.K, frame.pose)
+    # top-view grid over the points
+    x0, x1 = p.x_range
+    y0, y1 = p.y_range
+    gx = int(math.ceil((x1 - x0) / p.cell))
+    gy = int(math.ceil((y1 - y0) / p.cell))
+    ix = np.clip(((pts[:, 0] - x0) / p.cell).astype(np.int64), 0, gx - 1)
+    iy = np.clip(((pts[:, 1] - y0) / p.cell).astype(np.int64), 0, gy - 1)
+    lo_x, hi_x, lo_y, hi_y = ix.min(), ix.max() + 1, iy.min(), iy.max() + 1
+    sub = np.zeros((hi_x - lo_x + 6, hi_y - lo_y + 6), np.uint8)
+    cx, cy = ix - lo_x + 3, iy - lo_y + 3
+    sub[cx, cy] = 1
+    sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    labels = _split(sub, p)
+    lab = labels[cx, cy]
+    # gather the points of each label
+    order = np.argsort(lab, kind="stable")
+    lab_sorted = lab[order]
+    bounds = np.searchsorted(lab_sorted, np.arange(1, labels.max() + 2))
+    occ_near = cv2.dilate(occ.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    items = []
+    for k in range(1, labels.max() + 1):
+        sel = order[bounds[k - 1] : bounds[k]]
+        if sel.size < 8:
+            continue
+        det = _measure(sel, uu, vv, d, pts, labels == k, rgbf, table_b, support, occ_near, (w, h), p, cal)
+        if det is not None:
+            items.append(det)
+    items.sort(key=lambda t: (t.pixel[1], t.pixel[0]))
+    return Detections(tuple(items), (w, h), table_b)
+
+
+def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
+    """Label the top-view mask, splitting touching footprints by distance transform + watershed.
+
+    Watershed ridge cells keep their old label and fall out later as too small.
+    """
+    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    dist = cv2.distanceTransform(mask, cv2.DIST_L2, 3)
+    nm, markers = cv2.connectedComponents((dist > p.split_depth / p.cell).astype(np.uint8), connectivity=8)
+    if nm < 3:
+        return labels
+    inside = markers > 0
+    comp_of_marker = np.zeros(nm, np.int64)
+    comp_of_marker[markers[inside]] = labels[inside]
+    counts = np.bincount(comp_of_marker[1:], minlength=n)
+    multi = np.nonzero(counts > 1)[0]
+    if multi.size == 0:
+        return labels
+    ws_markers = np.zeros(mask.shape, np.int32)
+    ws_markers[mask == 0] = 1
+    ws_markers[inside] = markers[inside] + 1
+    img = cv2.cvtColor(cv2.normalize(-dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8), cv2.COLOR_GRAY2BGR)
+    ws = cv2.watershed(img, ws_markers)
+    out = labels.copy()
+    nxt = n
+    for c in multi:
+        region = labels == c
+        for m in np.nonzero(comp_of_marker == c)[0]:
+            if m > 0:
+                out[region & (ws == m + 1)] = nxt
+                nxt += 1
+    return out
+
+
+def _measure(sel, uu, vv, d, pts, cell_mask, rgbf, table_b, support, occ_near, size, p, cal):  # type: ignore[no-untyped-def]
+    """Features and class of one top-view component (None if it is too small to be an object)."""
+    area = float(cell_mask.sum()) * p.cell * p.cell
+    if area < p.min_area:
+        return None
+    u, v = uu[sel], vv[sel]
+    xyz = pts[sel]
+    w, h = size
+    # support surface: the background under the object's footprint (median over its pixels)
+    sz = float(np.median(support[v, u]))
+    hz = xyz[:, 2] - sz
+    srt = np.sort(hz)
+    top = float(srt[-3:].mean()) if srt.size >= 3 else float(srt[-1])
+    if top < p.min_height:
+        return None
+    h90, h50 = float(np.percentile(hz, 90)), float(np.percentile(hz, 50))
+    cap = hz > top - p.cap_depth
+    cap_xy = xyz[cap, :2]
+    # footprint and cap radius in the top view
+    radius = math.sqrt(area / math.pi)
+    cap_cells = np.unique(((cap_xy - cap_xy.min(0)) / p.cell).astype(np.int64), axis=0).shape[0]
+    cap_radius = math.sqrt(cap_cells * p.cell * p.cell / math.pi)
+    upper = hz > 0.5 * top
+    col = rgbf[v[upper], u[upper]].mean(axis=0)
+    s = float(col.sum()) + 1e-6
+    feats = np.array([top, h90, h50, radius, cap_radius, s / table_b, col[0] / s, col[1] / s])
+    partial = bool(u.min() <= 0 or v.min() <= 0 or u.max() >= w - 1 or v.max() >= h - 1)
+    occluded = bool(occ_near[v, u].any())
+    cls = classify(feats, cal, p.classes, p.min_confidence)
+    return Detection(
+        pixel=(float(u.mean()), float(v.mean())), n_pixels=int(sel.size),
+        cap_uv=np.column_stack([u[cap], v[cap]]).astype(np.float32), cap_depth=d[sel][cap].astype(np.float32),
+        support_z=sz, height=top, footprint_area=area, features=feats,
+        color=(float(col[0] / 255), float(col[1] / 255), float(col[2] / 255)),
+        classification=cls, partial=partial, occluded=occluded,
+    )

@@ -1,0 +1,185 @@
+"""Perception benchmark: seeded chess and packing scenes, noise off and on, against ground truth.
+
+Reports classification errors, world-xy position error of object centres and time per frame
+(detect + locate), with render time separately. Writes `benchmarks/perception.md`.
+
+    .venv/bin/python benchmarks/perception.py            # 20 chess + 20 packing scenes
+    .venv/bin/python benchmarks/perception.py --scenes 3 # a quick look
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from arrange.perception import DetectParams, detect, locate
+from arrange.scenes import SCENES, object_poses
+from arrange.sim.camera import CameraNoise, render
+from arrange.sim.camera_model import overhead_camera
+from arrange.sim.world import World
+
+MATCH_RADIUS = 0.02  # a perceived object within 2 cm of a true one is that object
+
+
+@dataclass
+class SceneResult:
+    """Per-scene tallies of one benchmark run."""
+
+    objects: int = 0
+    found: int = 0
+    wrong_class: int = 0
+    unknown: int = 0
+    extra: int = 0
+    errors_m: list[float] = field(default_factory=list)
+    confusions: list[str] = field(default_factory=list)
+    render_s: float = 0.0
+    perceive_s: float = 0.0
+
+
+def evaluate(scene: str, seed: int, noisy: bool, spec=None) -> SceneResult:  # type: ignore[no-untyped-def]
+    """Build one seeded scene, render it, perceive it, and compare with the simulator's ground truth."""
+    spec = spec or overhead_camera()
+    ss = np.random.SeedSequence([seed, 1 if noisy else 0])
+    scene_rng, noise_rng = (np.random.default_rng(s) for s in ss.spawn(2))
+    sc = SCENES[scene]
+    cfg = sc.config(scatter_all=True) if scene == "chess" else sc.config()
+    sspec = sc.sample(scene_rng, cfg)
+    res = SceneResult()
+    with World() as w:
+        built = sc.build(w, sspec)
+        truth = object_poses(w, built)
+        t0 = time.perf_counter()
+        frame = render(w, spec, CameraNoise.typical() if noisy else None, noise_rng if noisy else None)
+        t1 = time.perf_counter()
+    params = DetectParams(classes=tuple(sorted(sspec.kinds)))
+    t2 = time.perf_counter()
+    pieces = locate(detect(frame, params), spec)
+    t3 = time.perf_counter()
+    res.render_s, res.perceive_s = t1 - t0, t3 - t2
+    true_xy = np.array([p.pos[:2] for p in truth])
+    true_t = [ob.type for ob in sspec.objects]
+    seen = [(p.xy, p.type) for p in pieces.pieces] + [(u.xy, None) for u in pieces.unknown]
+    res.objects = len(true_t)
+    if seen:
+        seen_xy = np.array([s[0] for s in seen])
+        cost = np.linalg.norm(true_xy[:, None, :] - seen_xy[None, :, :], axis=2)
+        rows, cols = linear_sum_assignment(cost)
+        matched = set()
+        for r, c in zip(rows, cols, strict=True):
+            if cost[r, c] > MATCH_RADIUS:
+                continue
+            matched.add(c)
+            res.found += 1
+            res.errors_m.append(float(cost[r, c]))
+            t = seen[c][1]
+            if t is None:
+                res.unknown += 1
+                res.confusions.append(f"{true_t[r]}->unknown")
+            elif t != true_t[r]:
+                res.wrong_class += 1
+                res.confusions.append(f"{true_t[r]}->{t}")
+        res.extra = len(seen) - len(matched)
+    return res
+
+
+def run(scene: str, n: int, noisy: bool, first_seed: int) -> dict:
+    """Aggregate `n` seeded scenes."""
+    tot = SceneResult()
+    per_frame, renders = [], []
+    for s in range(first_seed, first_seed + n):
+        r = evaluate(scene, s, noisy)
+        tot.objects += r.objects
+        tot.found += r.found
+        tot.wrong_class += r.wrong_class
+        tot.unknown += r.unknown
+        tot.extra += r.extra
+        tot.errors_m += r.errors_m
+        tot.confusions += [f"seed {s}: {c}" for c in r.confusions]
+        per_frame.append(r.perceive_s)
+        renders.append(r.render_s)
+    e = np.array(tot.errors_m) * 1000 if tot.errors_m else np.array([np.nan])
+    return {
+        "scene": scene, "noise": "on" if noisy else "off", "scenes": n, "objects": tot.objects,
+        "missed": tot.objects - tot.found, "extra": tot.extra, "wrong_class": tot.wrong_class,
+        "unknown": tot.unknown,
+        "class_error_pct": 100.0 * (tot.objects - tot.found + tot.wrong_class + tot.unknown) / max(1, tot.objects),
+        "median_mm": float(np.median(e)), "p95_mm": float(np.percentile(e, 95)), "max_mm": float(np.max(e)),
+        "perceive_ms_median": 1000 * float(np.median(per_frame)), "perceive_ms_max": 1000 * float(np.max(per_frame)),
+        "render_ms_median": 1000 * float(np.median(renders)), "confusions": tot.confusions,
+    }
+
+
+def table(rows: list[dict]) -> str:
+    """Markdown table of the aggregated rows."""
+    head = ("| scene | noise | scenes | objects | missed | extra | wrong class | unknown | class errors % "
+            "| median mm | p95 mm | max mm | detect+locate ms (median / max) | render ms (median) |")
+    lines = [head, "|" + "---|" * 14]
+    for r in rows:
+        lines.append(
+            f"| {r['scene']} | {r['noise']} | {r['scenes']} | {r['objects']} | {r['missed']} | {r['extra']} | "
+            f"{r['wrong_class']} | {r['unknown']} | {r['class_error_pct']:.2f} | {r['median_mm']:.2f} | "
+            f"{r['p95_mm']:.2f} | {r['max_mm']:.2f} | {r['perceive_ms_median']:.1f} / {r['perceive_ms_max']:.1f} | "
+            f"{r['render_ms_median']:.0f} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenes", type=int, default=20, help="seeded scenes per scene type and noise setting")
+    ap.add_argument("--first-seed", type=int, default=1)
+    ap.add_argument("--out", default=str(Path(__file__).with_suffix(".md")), help="markdown result file ('' = none)")
+    args = ap.parse_args(argv)
+    rows = []
+    for scene in ("chess", "packing"):
+        for noisy in (False, True):
+            rows.append(run(scene, args.scenes, noisy, args.first_seed))
+            r = rows[-1]
+            print(f"{scene:8s} noise {r['noise']:3s}: class errors {r['class_error_pct']:.2f} % "
+                  f"({r['wrong_class']} wrong, {r['unknown']} unknown, {r['missed']} missed, {r['extra']} extra), "
+                  f"xy error median {r['median_mm']:.2f} / max {r['max_mm']:.2f} mm, "
+                  f"detect+locate {r['perceive_ms_median']:.1f} ms, render {r['render_ms_median']:.0f} ms", flush=True)
+            for c in r["confusions"]:
+                print("   ", c)
+    md = table(rows)
+    print(md)
+    if args.out:
+        spec = overhead_camera()
+        noise = CameraNoise.typical()
+        conf = [f"- {r['scene']} noise {r['noise']}: {c}" for r in rows for c in r["confusions"]] or ["- none"]
+        text = "\n".join([
+            "# Perception benchmark",
+            "",
+            f"Command: `.venv/bin/python benchmarks/perception.py --scenes {args.scenes} --first-seed "
+            f"{args.first_seed}`. Chess scenes scatter the whole 32-piece set; packing scenes use their "
+            "default config. Ground truth (simulator poses) is used only to score.",
+            "",
+            f"Camera: overhead {spec.width}x{spec.height}, vertical fov {spec.fov_deg:.1f} deg, eye at "
+            f"z = {spec.eye[2]} m. Noise on: depth sigma {noise.depth_sigma * 1000:.1f} mm, pose error "
+            f"{noise.pose_pos_sigma * 1000:.1f} mm / {noise.pose_rot_sigma_deg} deg, light jitter "
+            f"{noise.light_jitter}, colour sigma {noise.rgb_sigma}. Machine: {platform.processor() or platform.machine()}"
+            f", Python {platform.python_version()}.",
+            "",
+            "Class errors count missed, unknown and wrongly classified objects over all objects. Position error is "
+            "the world-xy distance between the perceived and the true base centre of each found object.",
+            "",
+            md,
+            "",
+            "Misclassifications and unknowns:",
+            "",
+            *conf,
+            "",
+        ])
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
