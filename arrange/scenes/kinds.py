@@ -99,7 +99,7 @@ PIECES: dict[str, Design] = {
                          _cyl(1.45 * CM, 3.7 * CM, 5.0 * CM)),
                 5.0 * CM, 2.5 * CM, 2.2 * CM, 3.2 * CM, 3.2 * CM, 0.035, True),
     "n": Design("knight", (_cyl(1.6 * CM, 0, 0.8 * CM, 2.0), _cyl(1.2 * CM, 0.8 * CM, 5.5 * CM)),
-                5.5 * CM, 2.4 * CM, 2.2 * CM, 3.2 * CM, 3.9 * CM, 0.035, True),
+                5.5 * CM, 2.4 * CM, 2.2 * CM, 3.2 * CM, 4.1 * CM, 0.035, True),
     "b": Design("bishop", (_cyl(1.65 * CM, 0, 0.8 * CM, 2.0), _cyl(1.15 * CM, 0.8 * CM, 3.7 * CM),
                            _cyl(0.95 * CM, 3.7 * CM, 6.5 * CM)),
                 6.5 * CM, 2.3 * CM, 2.2 * CM, 3.3 * CM, 3.3 * CM, 0.035, True),
