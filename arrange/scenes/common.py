@@ -147,6 +147,16 @@ def body_base_pose(world: World, body: int) -> tuple[tuple[float, float, float],
     return (float(pos[0]), float(pos[1]), float(pos[2])), tuple(float(q) for q in orn)  # type: ignore[return-value]
 
 
+def reset_object(world: World, body: int, pos: Sequence[float], yaw: float = 0.0) -> None:
+    """Put a body's base centre at `pos` with the given yaw, at rest (test and benchmark set-up only)."""
+    c = world.client
+    orn = pb.getQuaternionFromEuler((0.0, 0.0, yaw))
+    info = pb.getDynamicsInfo(body, -1, physicsClientId=c)
+    com, com_orn = pb.multiplyTransforms([float(v) for v in pos[:3]], orn, info[3], info[4])
+    pb.resetBasePositionAndOrientation(body, com, com_orn, physicsClientId=c)
+    pb.resetBaseVelocity(body, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=c)
+
+
 def pose_of(pos: tuple[float, float, float], orn: tuple[float, float, float, float]) -> ObjectPose:
     """Yaw and tilt (angle between the body's z axis and the world's) of a pose."""
     m = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
