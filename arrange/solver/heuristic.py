@@ -1,0 +1,140 @@
+"""Iterated local search for any variant: a good tour fast, for large problems and as the MIP's start.
+
+Start from the greedy tour with its placeholders re-chosen by assignment, descend
+with 2-opt, Or-opt and spare-placeholder swaps on the alternating sequence
+(`localsearch.Engine`), then repeat: perturb by a double bridge inside one
+section block, descend, keep the result if it is not longer. Every few rounds
+the placeholders are re-chosen for the current item order. The run is bounded
+by its round count; `time_limit` is an optional cap on top.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from arrange.problem import Problem
+from arrange.solver.check import check
+from arrange.solver.greedy import greedy_tour
+from arrange.solver.localsearch import Engine
+from arrange.solver.types import Solution, SolverError, Tour
+
+
+@dataclass(frozen=True)
+class HeuristicParams:
+    """Tunables of the iterated local search.
+
+    rounds: perturbation rounds (None: `rounds_per_item` times the item count, at least 50);
+    neighbours: candidate list length; max_bridge: longest run of pairs moved by one kick;
+    reassign_every: rounds between placeholder re-assignments (0: only at the start and end);
+    max_reassign_n: largest item count for which the assignment is used;
+    chunk: rounds per compiled call (the time cap is checked between chunks).
+    """
+
+    rounds: int | None = None
+    rounds_per_item: float = 10.0
+    neighbours: int = 8
+    max_bridge: int = 30
+    or_len: int = 3
+    reassign_every: int = 0
+    max_reassign_n: int = 800
+    chunk: int = 256
+
+    def __post_init__(self) -> None:
+        if self.rounds is not None and self.rounds < 0:
+            raise ValueError(f"rounds: expected a non-negative integer or None, got {self.rounds!r}")
+        if not self.rounds_per_item >= 0:
+            raise ValueError(f"rounds_per_item: expected >= 0, got {self.rounds_per_item!r}")
+        if self.neighbours < 1:
+            raise ValueError(f"neighbours: expected at least 1, got {self.neighbours!r}")
+        if self.max_bridge < 1:
+            raise ValueError(f"max_bridge: expected at least 1, got {self.max_bridge!r}")
+        if not 1 <= self.or_len <= 10:
+            raise ValueError(f"or_len: expected 1..10, got {self.or_len!r}")
+        if self.reassign_every < 0:
+            raise ValueError(f"reassign_every: expected >= 0, got {self.reassign_every!r}")
+
+    def round_count(self, n_items: int) -> int:
+        if self.rounds is not None:
+            return self.rounds
+        return max(50, int(round(self.rounds_per_item * n_items)))
+
+
+def _polish(eng: Engine, params: HeuristicParams, reassign: bool) -> None:
+    """Alternate descent and placeholder re-assignment until neither improves (at most 10 rounds)."""
+    eng.descend(params.or_len)
+    for _ in range(10):
+        if not reassign or not eng.reassign():
+            break
+        eng.descend(params.or_len)
+
+
+def heuristic_tour(
+    problem: Problem,
+    seed: int = 0,
+    time_limit: float | None = None,
+    params: HeuristicParams | None = None,
+    initial: Tour | None = None,
+) -> Tour:
+    """A short feasible tour by iterated local search; the same seed gives the same tour
+    unless `time_limit` (seconds, the only wall-clock condition) cuts the rounds short."""
+    return _run(problem, seed, time_limit, params or HeuristicParams(), initial)[0]
+
+
+def _run(
+    problem: Problem, seed: int, time_limit: float | None, params: HeuristicParams, initial: Tour | None
+) -> tuple[Tour, dict[str, float]]:
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
+    if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
+        raise ValueError(f"time_limit: expected a positive number of seconds, got {time_limit!r}")
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    start = greedy_tour(problem) if initial is None else initial
+    res = check(problem, start)
+    if not res.feasible:
+        raise SolverError(f"heuristic: the initial tour is infeasible: {'; '.join(res.errors)}")
+    eng = Engine(problem, params.neighbours, int(seed))
+    eng.set_tour(start)
+    reassign = problem.n_items <= params.max_reassign_n
+    if reassign:
+        eng.reassign()
+    eng.push_all()
+    _polish(eng, params, reassign)
+    rounds = params.round_count(problem.n_items)
+    chunk = max(1, params.chunk)
+    done = 0
+    while done < rounds:
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        step = min(chunk, rounds - done)
+        got = eng.ils(step, params.max_bridge, params.or_len)
+        done += got
+        if got < step:
+            break  # no section block has two pairs: nothing to perturb
+        if params.reassign_every and reassign and done % params.reassign_every == 0:
+            _polish(eng, params, True)
+    eng.go_best()
+    if reassign:
+        _polish(eng, params, True)
+        eng.go_best()
+    tour = eng.tour()
+    res = check(problem, tour)
+    if not res.feasible:  # never expected; refuse rather than return a broken tour
+        raise SolverError(f"heuristic: produced an infeasible tour: {'; '.join(res.errors)}")
+    info: dict[str, float] = {"rounds": float(done), "seconds": time.perf_counter() - t0}
+    info.update({k: float(v) for k, v in eng.counts().items()})
+    return tour, info
+
+
+def heuristic_solution(
+    problem: Problem, seed: int = 0, time_limit: float | None = None, params: HeuristicParams | None = None
+) -> Solution:
+    """`heuristic_tour` wrapped as a `Solution` (status `feasible`, no bound: -inf)."""
+    t0 = time.perf_counter()
+    tour, info = _run(problem, seed, time_limit, params or HeuristicParams(), None)
+    cost = check(problem, tour).cost
+    return Solution("feasible", tour, cost, float("-inf"), time.perf_counter() - t0, "heuristic", stats=info)

@@ -1,0 +1,614 @@
+"""Local search kernels on the alternating node sequence of a tour.
+
+A tour is kept as the node sequence `start, item, placeholder, item, ...,
+placeholder, end`: items sit at odd positions and placeholders at even ones.
+Every edge joins the item side and the placeholder side, so reversing an
+odd-length segment (2-opt) or moving an even-length segment (Or-opt) keeps the
+alternation. Both turn carries into empty moves and back, which is exact when
+every item fits every placeholder and is checked type by type otherwise.
+Sections are kept by confining each move to the positions of one section
+block (the items of a section always fill the same positions). Spare
+placeholders enter by a swap move.
+
+The kernels are plain loops over numpy arrays, compiled by numba when it is
+installed and run as ordinary Python (same results, much slower) otherwise.
+Random numbers come from a small explicit generator (Park-Miller), so a run
+depends only on its seed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from arrange.problem import Problem
+from arrange.solver.types import Move, Tour
+
+try:  # numba is a speed-up, not a requirement
+    from numba import njit as _numba_njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - depends on the environment
+    _numba_njit = None
+    HAVE_NUMBA = False
+
+
+def _jit(f: Callable[..., Any]) -> Callable[..., Any]:
+    """Compile `f` with numba (cached on disk) when available; otherwise return it unchanged."""
+    if _numba_njit is None:
+        return f
+    return _numba_njit(cache=True, nogil=True)(f)
+
+
+EPS = 1e-10  # an improvement must beat this (absolute, in length units)
+RNG_MOD = 2147483647  # Park-Miller "minimal standard" generator
+RNG_MUL = 48271
+
+# indices into the int64 status vector `st`
+QLEN = 0  # queue length
+SINGLE = 1  # 1 when every item fits every placeholder
+SPARE = 2  # 1 when some type has spare placeholders
+RNG = 3  # generator state
+N_2OPT = 4
+N_OROPT = 5
+N_SPARE = 6
+ST_SIZE = 7
+
+
+@_jit
+def rand_below(st: np.ndarray, k: int) -> int:
+    """A pseudo-random integer in 0..k-1 from the generator state st[RNG]."""
+    st[RNG] = (st[RNG] * RNG_MUL) % RNG_MOD
+    return st[RNG] % k
+
+
+@_jit
+def dist(X: np.ndarray, a: int, b: int) -> float:
+    dx = X[a, 0] - X[b, 0]
+    dy = X[a, 1] - X[b, 1]
+    dz = X[a, 2] - X[b, 2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@_jit
+def seq_cost(X: np.ndarray, seq: np.ndarray) -> float:
+    c = 0.0
+    for x in range(seq.shape[0] - 1):
+        c += dist(X, seq[x], seq[x + 1])
+    return c
+
+
+@_jit
+def push(v: int, queue: np.ndarray, inq: np.ndarray, st: np.ndarray) -> None:
+    if not inq[v]:
+        inq[v] = True
+        queue[st[QLEN]] = v
+        st[QLEN] += 1
+
+
+@_jit
+def _reverse_ok(seq: np.ndarray, tid: np.ndarray, lo: int, hi: int) -> bool:
+    """After reversing positions lo..hi, does every carry touching the segment join equal types?"""
+    x = lo - 1 if (lo - 1) % 2 == 1 else lo
+    while x <= hi:  # x odd: an item position, carried to x + 1
+        a = seq[lo + hi - x] if lo <= x <= hi else seq[x]
+        y = x + 1
+        b = seq[lo + hi - y] if lo <= y <= hi else seq[y]
+        if tid[a] != tid[b]:
+            return False
+        x += 2
+    return True
+
+
+@_jit
+def _reverse(seq: np.ndarray, pos: np.ndarray, lo: int, hi: int) -> None:
+    i, j = lo, hi
+    while i < j:
+        t = seq[i]
+        seq[i] = seq[j]
+        seq[j] = t
+        i += 1
+        j -= 1
+    for x in range(lo, hi + 1):
+        pos[seq[x]] = x
+
+
+@_jit
+def two_opt(a, seq, pos, X, nb, nbd, tid, blk, st, fc, queue, inq) -> bool:  # type: ignore[no-untyped-def]
+    """Apply the first improving 2-opt move that adds an edge from `a` to one of its candidates."""
+    last = seq.shape[0] - 1
+    i = pos[a]
+    K = nb.shape[1]
+    for dirn in range(2):
+        if dirn == 0:
+            if i == last:
+                continue
+            b = seq[i + 1]
+        else:
+            if i == 0:
+                continue
+            b = seq[i - 1]
+        dab = dist(X, a, b)
+        for t in range(K):
+            c = nb[a, t]
+            if c < 0:
+                break
+            dac = nbd[a, t]
+            if dac >= dab:
+                break
+            j = pos[c]
+            if j < 0:
+                continue
+            if dirn == 0:
+                if j == last:
+                    continue
+                d = seq[j + 1]
+                if i < j:
+                    lo, hi = i + 1, j
+                else:
+                    lo, hi = j + 1, i
+            else:
+                if j == 0:
+                    continue
+                d = seq[j - 1]
+                if i < j:
+                    lo, hi = i, j - 1
+                else:
+                    lo, hi = j, i - 1
+            if lo >= hi or (hi - lo) % 2 == 1 or blk[lo] != blk[hi]:
+                continue
+            delta = dac + dist(X, b, d) - dab - dist(X, c, d)
+            if delta < -EPS:
+                if st[SINGLE] == 0 and not _reverse_ok(seq, tid, lo, hi):
+                    continue
+                _reverse(seq, pos, lo, hi)
+                fc[0] += delta
+                st[N_2OPT] += 1
+                push(a, queue, inq, st)
+                push(b, queue, inq, st)
+                push(c, queue, inq, st)
+                push(d, queue, inq, st)
+                return True
+    return False
+
+
+@_jit
+def or_opt(a, max_half, seq, pos, X, nb, nbd, tid, blk, blo, bhi, st, fc, queue, inq, buf) -> bool:  # type: ignore[no-untyped-def]
+    """Apply the first improving move of an even segment (1..max_half pairs' worth) that starts or ends at `a`."""
+    last = seq.shape[0] - 1
+    K = nb.shape[1]
+    single = st[SINGLE] == 1
+    i = pos[a]
+    if i <= 0 or i >= last:
+        return False
+    for half in range(1, max_half + 1):
+        L = 2 * half
+        for first_side in range(2):
+            lo = i if first_side == 0 else i - L + 1
+            hi = lo + L - 1
+            if lo < 1 or hi > last - 1 or blk[lo] != blk[hi]:
+                continue
+            p, q, f, e = seq[lo - 1], seq[hi + 1], seq[lo], seq[hi]
+            d_pf = dist(X, p, f)
+            d_eq = dist(X, e, q)
+            gain = d_pf + d_eq - dist(X, p, q)
+            if gain <= EPS:
+                continue
+            if not single and (lo - 1) % 2 == 1 and tid[p] != tid[q]:
+                continue  # the join p -> q would be a carry between mismatched types
+            bl, bh = blo[lo], bhi[lo]
+            for side in range(2):
+                end_node = f if side == 0 else e
+                other = e if side == 0 else f
+                limit = d_pf if side == 0 else d_eq  # gain criterion: the new edge at this end is shorter
+                for t in range(K):
+                    c = nb[end_node, t]
+                    if c < 0:
+                        break
+                    dce = nbd[end_node, t]
+                    if dce >= limit:
+                        break
+                    j = pos[c]
+                    if j < 0:
+                        continue
+                    for c_is_u in range(2):
+                        g = j if c_is_u == 1 else j - 1  # insert into the gap (seq[g], seq[g + 1])
+                        if g < 0 or g + 1 > last or (lo - 1 <= g <= hi) or g < bl - 1 or g > bh:
+                            continue
+                        x_end = end_node if c_is_u == 1 else other  # the end placed next to u
+                        forward = x_end == f
+                        if forward != ((g - lo + 1) % 2 == 0):
+                            continue  # parity: a forward segment needs g = lo - 1 (mod 2)
+                        u, v = seq[g], seq[g + 1]
+                        y_end = other if c_is_u == 1 else end_node
+                        if c_is_u == 1:
+                            delta = dce + dist(X, y_end, v) - dist(X, u, v) - gain
+                        else:
+                            delta = dist(X, u, x_end) + dce - dist(X, u, v) - gain
+                        if delta >= -EPS:
+                            continue
+                        for s in range(L):
+                            buf[s] = seq[lo + s] if forward else seq[hi - s]
+                        if not single:
+                            u_item = g % 2 == 1
+                            if u_item and (tid[u] != tid[buf[0]] or tid[buf[L - 1]] != tid[v]):
+                                continue
+                            if not forward:
+                                ok = True
+                                s = 1 if u_item else 0  # carries inside the placed segment
+                                while s < L - 1:
+                                    if tid[buf[s]] != tid[buf[s + 1]]:
+                                        ok = False
+                                        break
+                                    s += 2
+                                if not ok:
+                                    continue
+                        if g > hi:
+                            for x in range(hi + 1, g + 1):
+                                seq[x - L] = seq[x]
+                            for s in range(L):
+                                seq[g - L + 1 + s] = buf[s]
+                            for x in range(lo, g + 1):
+                                pos[seq[x]] = x
+                        else:
+                            for x in range(lo - 1, g, -1):
+                                seq[x + L] = seq[x]
+                            for s in range(L):
+                                seq[g + 1 + s] = buf[s]
+                            for x in range(g + 1, hi + 1):
+                                pos[seq[x]] = x
+                        fc[0] += delta
+                        st[N_OROPT] += 1
+                        push(p, queue, inq, st)
+                        push(q, queue, inq, st)
+                        push(f, queue, inq, st)
+                        push(e, queue, inq, st)
+                        push(u, queue, inq, st)
+                        push(v, queue, inq, st)
+                        return True
+    return False
+
+
+@_jit
+def spare_swap(a, n_items, seq, pos, X, cnb, st, fc, queue, inq) -> bool:  # type: ignore[no-untyped-def]
+    """Swap placeholder node `a` for the best free placeholder of its type near its item, if shorter."""
+    i = pos[a]
+    if i <= 0 or i % 2 == 1 or i >= seq.shape[0] - 1:
+        return False
+    b, c = seq[i - 1], seq[i + 1]
+    old = dist(X, b, a) + dist(X, a, c)
+    best, best_q = -EPS, -1
+    for t in range(cnb.shape[1]):
+        q = cnb[b, t]
+        if q < 0:
+            break
+        if pos[q] >= 0:
+            continue
+        d = dist(X, b, q) + dist(X, q, c) - old
+        if d < best:
+            best, best_q = d, q
+    if best_q < 0:
+        return False
+    seq[i] = best_q
+    pos[best_q] = i
+    pos[a] = -1
+    fc[0] += best
+    st[N_SPARE] += 1
+    push(b, queue, inq, st)
+    push(c, queue, inq, st)
+    push(best_q, queue, inq, st)
+    return True
+
+
+@_jit
+def descend(max_steps, max_half, n_items, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi,  # type: ignore[no-untyped-def]
+            st, fc, queue, inq, buf) -> int:
+    """Handle queued nodes until no candidate move improves or `max_steps` nodes were handled."""
+    steps = 0
+    while st[QLEN] > 0 and steps < max_steps:
+        steps += 1
+        st[QLEN] -= 1
+        a = queue[st[QLEN]]
+        inq[a] = False
+        if pos[a] < 0:
+            continue
+        improved = two_opt(a, seq, pos, X, nb, nbd, tid, blk, st, fc, queue, inq)
+        if not improved:
+            improved = or_opt(a, max_half, seq, pos, X, nb, nbd, tid, blk, blo, bhi, st, fc, queue, inq, buf)
+        if not improved and st[SPARE] == 1:
+            improved = spare_swap(a, n_items, seq, pos, X, cnb, st, fc, queue, inq)
+        if improved:
+            push(a, queue, inq, st)
+    return steps
+
+
+@_jit
+def double_bridge(max_pairs, seq, pos, X, pblk, bfirst, blast, st, fc, queue, inq, buf) -> bool:  # type: ignore[no-untyped-def]
+    """Swap two adjacent random runs of whole pairs inside one section block (A B C D -> A C B D)."""
+    n = pblk.shape[0] - 1
+    blk_id = -1
+    for _ in range(64):
+        x0 = 1 + rand_below(st, n)
+        b = pblk[x0]
+        if blast[b] - bfirst[b] >= 1:
+            blk_id = b
+            break
+    if blk_id < 0:
+        return False
+    first, lastp = bfirst[blk_id], blast[blk_id]
+    size = lastp - first + 1
+    lb = 1 + rand_below(st, min(max_pairs, size - 1))
+    lc = 1 + rand_below(st, min(max_pairs, size - lb))
+    x = first + rand_below(st, size - lb - lc + 1)
+    b0 = 2 * x - 1
+    c0 = 2 * (x + lb) - 1
+    c1 = 2 * (x + lb + lc) - 2
+    a_end, b_start, b_end = seq[b0 - 1], seq[b0], seq[c0 - 1]
+    c_start, c_end, d_start = seq[c0], seq[c1], seq[c1 + 1]
+    delta = (
+        dist(X, a_end, c_start) + dist(X, c_end, b_start) + dist(X, b_end, d_start)
+        - dist(X, a_end, b_start) - dist(X, b_end, c_start) - dist(X, c_end, d_start)
+    )
+    nb_len = c0 - b0
+    for s in range(nb_len):
+        buf[s] = seq[b0 + s]
+    for x2 in range(c0, c1 + 1):
+        seq[x2 - nb_len] = seq[x2]
+    for s in range(nb_len):
+        seq[c1 - nb_len + 1 + s] = buf[s]
+    for x2 in range(b0, c1 + 1):
+        pos[seq[x2]] = x2
+    fc[0] += delta
+    push(a_end, queue, inq, st)
+    push(b_start, queue, inq, st)
+    push(b_end, queue, inq, st)
+    push(c_start, queue, inq, st)
+    push(c_end, queue, inq, st)
+    push(d_start, queue, inq, st)
+    return True
+
+
+@_jit
+def _restore(seq, pos, saved) -> None:  # type: ignore[no-untyped-def]
+    for x in range(seq.shape[0]):
+        pos[seq[x]] = -1
+    for x in range(seq.shape[0]):
+        seq[x] = saved[x]
+        pos[saved[x]] = x
+
+
+@_jit
+def ils(rounds, max_pairs, max_half, n_items, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, pblk, bfirst, blast,  # type: ignore[no-untyped-def]
+        st, fc, queue, inq, buf, cur, best) -> int:
+    """Run `rounds` perturb-descend rounds; accept a round when it is not longer; keep the best in `best`/fc[1].
+
+    Returns the number of rounds done (fewer only when no block can be perturbed).
+    """
+    max_steps = 50 * seq.shape[0]
+    for r in range(rounds):
+        cur[:] = seq
+        cur_cost = fc[0]
+        if not double_bridge(max_pairs, seq, pos, X, pblk, bfirst, blast, st, fc, queue, inq, buf):
+            return r
+        descend(max_steps, max_half, n_items, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, st, fc, queue, inq, buf)
+        while st[QLEN] > 0:  # step cap hit: drop the rest of the queue
+            st[QLEN] -= 1
+            inq[queue[st[QLEN]]] = False
+        if fc[0] <= cur_cost + EPS:
+            if fc[0] < fc[1] - EPS:
+                best[:] = seq
+                fc[1] = fc[0]
+        else:
+            _restore(seq, pos, cur)
+            fc[0] = cur_cost
+    return rounds
+
+
+class Engine:
+    """Search state of one problem: the node sequence and the arrays the kernels read.
+
+    Node ids: items 0..n-1, placeholders n..n+m-1, start n+m, end n+m+1.
+    """
+
+    def __init__(self, problem: Problem, k: int, seed: int) -> None:
+        n, m = problem.n_items, problem.n_placeholders
+        self.problem = problem
+        self.n, self.m = n, m
+        self.S, self.E = n + m, n + m + 1
+        N = n + m + 2
+        X = np.zeros((N, 3))
+        d = problem.dim
+        X[:n, :d] = problem.item_xy
+        X[n : n + m, :d] = problem.place_xy
+        X[n + m, :d] = problem.start
+        X[n + m + 1, :d] = problem.end
+        self.X = X
+        names = sorted({it.type for it in problem.items} | {p.type for p in problem.placeholders})
+        tix = {t: j for j, t in enumerate(names)}
+        tid = [tix[it.type] for it in problem.items] + [tix[p.type] for p in problem.placeholders] + [-1, -2]
+        self.tid = np.array(tid, dtype=np.int64)
+        cnt_i = np.bincount(self.tid[:n], minlength=len(names))
+        cnt_p = np.bincount(self.tid[n : n + m], minlength=len(names))
+        self.st = np.zeros(ST_SIZE, dtype=np.int64)
+        self.st[SINGLE] = int(len(names) == 1)
+        self.st[SPARE] = int(bool((cnt_p > cnt_i).any()))
+        ss = np.random.SeedSequence(seed)
+        self.st[RNG] = 1 + int(ss.generate_state(1, dtype=np.uint64)[0] % np.uint64(RNG_MOD - 1))
+        self.fc = np.zeros(2)  # current cost, best cost
+        self._blocks(problem)
+        self._neighbours(problem, k)
+        self.seq = np.zeros(2 * n + 2, dtype=np.int64)
+        self.pos = np.full(N, -1, dtype=np.int64)
+        self.queue = np.zeros(N, dtype=np.int64)
+        self.inq = np.zeros(N, dtype=np.bool_)
+        self.buf = np.zeros(2 * n + 2, dtype=np.int64)
+        self.cur = np.zeros(2 * n + 2, dtype=np.int64)
+        self.best = np.zeros(2 * n + 2, dtype=np.int64)
+        self.lap_gains = 0
+
+    def _blocks(self, problem: Problem) -> None:
+        """Section blocks: the pairs a..b of a section fill positions 2a-1..2b."""
+        n = self.n
+        sizes = np.bincount(problem.item_section_rank).tolist()
+        blk = np.full(2 * n + 2, -1, dtype=np.int64)
+        blo = np.zeros(2 * n + 2, dtype=np.int64)
+        bhi = np.zeros(2 * n + 2, dtype=np.int64)
+        pblk = np.zeros(n + 1, dtype=np.int64)
+        bfirst, blast = [], []
+        first = 1
+        for b, s in enumerate(sizes):
+            lo, hi = 2 * first - 1, 2 * (first + s - 1)
+            blk[lo : hi + 1], blo[lo : hi + 1], bhi[lo : hi + 1] = b, lo, hi
+            pblk[first : first + s] = b
+            bfirst.append(first)
+            blast.append(first + s - 1)
+            first += s
+        blk[2 * n + 1] = -2
+        self.blk, self.blo, self.bhi, self.pblk = blk, blo, bhi, pblk
+        self.bfirst = np.array(bfirst, dtype=np.int64)
+        self.blast = np.array(blast, dtype=np.int64)
+
+    def _neighbours(self, problem: Problem, k: int) -> None:
+        """Candidates of every node: its k nearest of the other side plus the k//2 nearest of its type."""
+        n, m = self.n, self.m
+        N = n + m + 2
+        dip = problem.d_item_place
+        compat = problem.compatible
+        kc = max(1, k // 2)
+        width = k + kc
+        nb = np.full((N, width), -1, dtype=np.int64)
+        nbd = np.full((N, width), np.inf)
+        cnb = np.full((N, max(k, 1)), -1, dtype=np.int64)
+
+        def fill(v: int, near: np.ndarray, same: np.ndarray, dists: np.ndarray, offset: int) -> None:
+            cand = np.unique(np.concatenate([near, same]))
+            order = np.lexsort((cand, dists[cand]))
+            cand = cand[order][:width]
+            nb[v, : len(cand)] = cand + offset
+            nbd[v, : len(cand)] = dists[cand]
+
+        order_i = np.argsort(dip, axis=1, kind="stable")
+        for i in range(n):
+            row = order_i[i]
+            same = row[compat[i, row]]
+            fill(i, row[:k], same[:kc], dip[i], n)
+            cs = same[: cnb.shape[1]]
+            cnb[i, : len(cs)] = cs + n
+        order_p = np.argsort(dip.T, axis=1, kind="stable")
+        for p in range(m):
+            row = order_p[p]
+            same = row[compat[row, p]]
+            fill(n + p, row[:k], same[:kc], dip[:, p], 0)
+        d_si = problem.d_start_item
+        fill(n + m, np.argsort(d_si, kind="stable")[:k], np.zeros(0, dtype=np.int64), d_si, 0)
+        d_pe = problem.d_place_end
+        fill(n + m + 1, np.argsort(d_pe, kind="stable")[:k], np.zeros(0, dtype=np.int64), d_pe, n)
+        self.nb, self.nbd, self.cnb = nb, nbd, cnb
+
+    # --- state -------------------------------------------------------------
+    def set_tour(self, tour: Tour) -> None:
+        """Load a feasible tour; its cost becomes the current and the best cost."""
+        n = self.n
+        seq = [self.S]
+        for mv in tour:
+            seq += [mv.item, n + mv.placeholder]
+        seq.append(self.E)
+        self.seq[:] = seq
+        self.pos[:] = -1
+        self.pos[self.seq] = np.arange(len(seq))
+        self.fc[0] = self.fc[1] = seq_cost(self.X, self.seq)
+        self.best[:] = self.seq
+
+    def tour(self, seq: np.ndarray | None = None) -> Tour:
+        s = (self.seq if seq is None else seq).tolist()
+        n = self.n
+        return tuple(Move(s[x], s[x + 1] - n) for x in range(1, len(s) - 1, 2))
+
+    @property
+    def cost(self) -> float:
+        return float(self.fc[0])
+
+    def push_all(self) -> None:
+        for v in self.seq[::-1].tolist():
+            push(v, self.queue, self.inq, self.st)
+
+    def clear_queue(self) -> None:
+        self.st[QLEN] = 0
+        self.inq[:] = False
+
+    def descend(self, max_half: int, max_steps: int | None = None) -> int:
+        """Local search from the queued nodes; afterwards the best tour is updated if beaten."""
+        steps = 50 * len(self.seq) if max_steps is None else max_steps
+        done = descend(steps, max_half, self.n, self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb, self.tid,
+                       self.blk, self.blo, self.bhi, self.st, self.fc, self.queue, self.inq, self.buf)
+        self.clear_queue()
+        self._note_best()
+        return int(done)
+
+    def _note_best(self) -> None:
+        if self.fc[0] < self.fc[1] - EPS:
+            self.fc[1] = self.fc[0]
+            self.best[:] = self.seq
+
+    def ils(self, rounds: int, max_pairs: int, max_half: int) -> int:
+        return int(ils(rounds, max_pairs, max_half, self.n, self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb,
+                       self.tid, self.blk, self.blo, self.bhi, self.pblk, self.bfirst, self.blast, self.st, self.fc,
+                       self.queue, self.inq, self.buf, self.cur, self.best))
+
+    def go_best(self) -> None:
+        """Make the best tour found the current one."""
+        self.pos[self.seq] = -1
+        self.seq[:] = self.best
+        self.pos[self.seq] = np.arange(len(self.seq))
+        self.fc[0] = self.fc[1]
+        self.clear_queue()
+
+    def reassign(self) -> bool:
+        """Re-choose every placeholder for the current item order by a linear assignment per type.
+
+        Position k's cost for placeholder p is d(item_k, p) + d(p, item_k+1), the last leading to `end`.
+        Returns True (and queues the touched nodes) when the tour got shorter.
+        """
+        n, m = self.n, self.m
+        seq = self.seq
+        order = seq[1 : 2 * n : 2]
+        nxt = np.append(order[1:], self.E)
+        P = self.X[n : n + m]
+        diff = self.X[nxt][:, None, :] - P[None, :, :]
+        cost = self.problem.d_item_place[order] + np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+        tid = self.tid[order]
+        ptid = self.tid[n : n + m]
+        places = np.zeros(n, dtype=np.int64)
+        for t in np.unique(tid).tolist():
+            rows = np.flatnonzero(tid == t)
+            cols = np.flatnonzero(ptid == t)
+            r, c = linear_sum_assignment(cost[np.ix_(rows, cols)])
+            places[rows[r]] = cols[c]
+        new = seq.copy()
+        new[2 : 2 * n + 1 : 2] = places + n
+        new_cost = seq_cost(self.X, new)
+        if new_cost >= self.fc[0] - EPS:
+            return False
+        changed = np.flatnonzero(new != seq)
+        self.pos[seq[changed]] = -1
+        seq[changed] = new[changed]
+        self.pos[seq[changed]] = changed
+        self.fc[0] = new_cost
+        self.lap_gains += 1
+        for x in changed.tolist():
+            for v in (seq[x - 1], seq[x], seq[x + 1]):
+                push(int(v), self.queue, self.inq, self.st)
+        self._note_best()
+        return True
+
+    def counts(self) -> dict[str, int]:
+        return {
+            "moves_2opt": int(self.st[N_2OPT]),
+            "moves_oropt": int(self.st[N_OROPT]),
+            "moves_spare": int(self.st[N_SPARE]),
+            "lap_gains": self.lap_gains,
+        }
