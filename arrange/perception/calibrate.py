@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arrange.perception.classify import CALIBRATION_FILE, STD_FLOOR, Calibration
-from arrange.perception.detect import FEATURES, DetectParams, detect
+from arrange.perception.classify import CALIBRATION_FILE, STD_FLOOR, Calibration, CentreModel
+from arrange.perception.detect import FEATURES, Detection, DetectParams, detect
+from arrange.perception.locate import base_points, fit_base_circle, object_centre
 from arrange.sim.camera_model import CameraSpec, Frame, overhead_camera
 
 
@@ -61,45 +62,89 @@ def _render_layout(urdfs: Sequence[str], xy: np.ndarray, yaw: np.ndarray, spec: 
         return render(w, spec, CameraNoise.typical() if noisy else None, rng if noisy else None)
 
 
-def collect_samples(kinds: Mapping[str, str], spec: CameraSpec, cfg: CalibrateConfig) -> dict[str, np.ndarray]:
-    """Feature vectors per type from the calibration renders (each detection matched to the known layout)."""
+@dataclass(frozen=True)
+class Sample:
+    """One calibration detection: the type that stands there by construction, its true base centre."""
+
+    type: str
+    xy: tuple[float, float]
+    detection: Detection
+
+
+def collect_samples(kinds: Mapping[str, str], spec: CameraSpec, cfg: CalibrateConfig) -> list[Sample]:
+    """Detections of the calibration renders, each matched to the layout it was rendered from."""
     rng = np.random.default_rng(cfg.seed)
     grid = grid_positions(cfg)
     types = list(kinds)
-    samples: dict[str, list[np.ndarray]] = {t: [] for t in types}
     # a broad placeholder calibration so that detection runs; only the features are used here
     bootstrap = Calibration(types=("any",), features=FEATURES, mean=np.zeros((1, len(FEATURES))),
                             std=np.ones((1, len(FEATURES))) * 1e3)
     params = DetectParams(calibration=bootstrap)
+    out = []
     for r in range(cfg.renders_clean + cfg.renders_noisy):
         reps = math.ceil(len(grid) / len(types))
         assign = rng.permutation(np.tile(np.arange(len(types)), reps))[: len(grid)]
         xy = grid + rng.uniform(-cfg.jitter, cfg.jitter, grid.shape)
         yaw = rng.uniform(-math.pi, math.pi, len(grid))
         frame = _render_layout([kinds[types[a]] for a in assign], xy, yaw, spec, r >= cfg.renders_clean, rng)
-        dets = detect(frame, params)
-        from arrange.perception.locate import object_centre
-
-        for det in dets.items:
+        for det in detect(frame, params).items:
             c = object_centre(det, spec)[:2]
             k = int(np.argmin(np.linalg.norm(xy - c, axis=1)))
             if np.linalg.norm(xy[k] - c) < 0.01 and not det.partial:
-                samples[types[assign[k]]].append(det.features)
-    return {t: np.array(v) for t, v in samples.items()}
+                out.append(Sample(types[assign[k]], (float(xy[k, 0]), float(xy[k, 1])), det))
+    return out
 
 
-def fit(samples: Mapping[str, np.ndarray], spec: CameraSpec) -> Calibration:
-    """Mean and spread (with floors) of each feature per type."""
-    types = tuple(samples)
-    for t in types:
-        if len(samples[t]) < 5:
-            raise RuntimeError(f"calibration: only {len(samples[t])} samples of {t!r}; is the asset visible?")
+def _rim_radius(samples: list[Sample], spec: CameraSpec) -> float:
+    """Radius of a type's foot: the median outermost distance of foot points from the true centre."""
+    radii = []
+    for s in samples:
+        pts = base_points(s.detection, spec)
+        if pts.shape[0] >= 8:
+            radii.append(float(np.percentile(np.linalg.norm(pts - np.asarray(s.xy), axis=1), 98)))
+    return float(np.median(radii)) if radii else 0.0
+
+
+def fit_centre(samples: list[Sample], spec: CameraSpec) -> tuple[CentreModel, float]:
+    """The centre model (method and radial bias) with the smallest largest error; returns it and that error."""
+    nadir = np.asarray(spec.eye[:2], float)
+    truth = np.array([s.xy for s in samples])
+    radius = _rim_radius(samples, spec)
+    cands = {"cap": np.array([object_centre(s.detection, spec)[:2] for s in samples])}
+    if radius > 0:
+        cands["base"] = np.array([fit_base_circle(base_points(s.detection, spec), radius, c)
+                                  for s, c in zip(samples, cands["cap"], strict=True)])
+    best: tuple[CentreModel, float] | None = None
+    for method, raw in cands.items():
+        off = raw - nadir
+        err = raw - truth
+        coef = float(np.sum(err * off) / max(1e-12, np.sum(off * off)))  # least squares: err ~ coef * off
+        resid = np.linalg.norm(err - coef * off, axis=1)
+        score = float(np.percentile(resid, 98))
+        if best is None or score < best[1]:
+            best = (CentreModel(method, float(np.clip(coef, -0.05, 0.05)), radius), score)
+    assert best is not None
+    return best
+
+
+def fit(samples: list[Sample], spec: CameraSpec, types: Sequence[str]) -> Calibration:
+    """Mean and spread (with floors) of each feature per type, and each type's centre model."""
     floor = np.array([STD_FLOOR[f] for f in FEATURES])
-    mean = np.array([samples[t].mean(axis=0) for t in types])
-    std = np.array([np.maximum(samples[t].std(axis=0), floor) for t in types])
+    means, stds, counts, centres = [], [], [], []
+    for t in types:
+        mine = [s for s in samples if s.type == t]
+        if len(mine) < 5:
+            raise RuntimeError(f"calibration: only {len(mine)} samples of {t!r}; is the asset visible?")
+        f = np.array([s.detection.features for s in mine])
+        means.append(f.mean(axis=0))
+        stds.append(np.maximum(f.std(axis=0), floor))
+        counts.append(len(mine))
+        model, err = fit_centre(mine, spec)
+        centres.append(model)
+        print(f"{t:16s} centre by {model.method}: radial bias {model.radial:+.5f}, 98th pct error {err * 1000:.2f} mm")
     cam = {"width": spec.width, "height": spec.height, "fov_deg": spec.fov_deg, "eye": list(spec.eye),
            "target": list(spec.target)}
-    return Calibration(types, FEATURES, mean, std, tuple(len(samples[t]) for t in types), cam)
+    return Calibration(tuple(types), FEATURES, np.array(means), np.array(stds), tuple(counts), cam, tuple(centres))
 
 
 def scene_kinds() -> dict[str, str]:
@@ -116,8 +161,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     spec = overhead_camera()
     cfg = CalibrateConfig(renders_clean=args.renders, renders_noisy=args.renders)
-    samples = collect_samples(scene_kinds(), spec, cfg)
-    cal = fit(samples, spec)
+    kinds = scene_kinds()
+    samples = collect_samples(kinds, spec, cfg)
+    cal = fit(samples, spec, list(kinds))
     with open(args.out, "w") as fh:
         json.dump(cal.to_json(), fh, indent=1)
         fh.write("\n")

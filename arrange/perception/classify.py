@@ -28,6 +28,22 @@ class CalibrationError(RuntimeError):
 
 
 @dataclass(frozen=True)
+class CentreModel:
+    """How to find a type's base centre: "cap" (top-cap centroid) or "base" (circle of `radius` through the
+    rim of the foot), then remove `radial` x (offset from the camera's nadir), the perspective bias."""
+
+    method: str = "cap"
+    radial: float = 0.0
+    radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.method not in ("cap", "base"):
+            raise ValueError(f"CentreModel.method: expected 'cap' or 'base', got {self.method!r}")
+        if not (-0.05 <= self.radial <= 0.05):
+            raise ValueError(f"CentreModel.radial: expected a small coefficient (|c| <= 0.05), got {self.radial!r}")
+
+
+@dataclass(frozen=True)
 class Calibration:
     """Per-type mean and spread of each feature, with the features' names and the camera it was made with."""
 
@@ -37,6 +53,7 @@ class Calibration:
     std: np.ndarray = field(repr=False)
     samples: tuple[int, ...] = ()
     camera: dict = field(default_factory=dict, repr=False)
+    centres: tuple[CentreModel, ...] = ()
 
     def __post_init__(self) -> None:
         shape = (len(self.types), len(self.features))
@@ -46,12 +63,23 @@ class Calibration:
                 raise ValueError(f"Calibration.{name}: expected shape {shape}, got {a.shape}")
         if np.any(self.std <= 0):
             raise ValueError("Calibration.std: every spread must be positive")
+        if self.centres and len(self.centres) != len(self.types):
+            raise ValueError(f"Calibration.centres: expected {len(self.types)} models, got {len(self.centres)}")
+
+    def centre_model(self, label: str) -> CentreModel | None:
+        """The centre model of a type (None if the calibration has none)."""
+        if not self.centres or label not in self.types:
+            return None
+        return self.centres[self.types.index(label)]
 
     def to_json(self) -> dict:
         return {"format": CALIBRATION_FORMAT, "features": list(self.features), "camera": self.camera,
                 "types": {t: {"mean": [round(float(x), 6) for x in self.mean[i]],
                               "std": [round(float(x), 6) for x in self.std[i]],
-                              "samples": int(self.samples[i]) if self.samples else 0}
+                              "samples": int(self.samples[i]) if self.samples else 0,
+                              **({"centre": {"method": self.centres[i].method,
+                                             "radial": round(self.centres[i].radial, 7),
+                                             "radius": round(self.centres[i].radius, 6)}} if self.centres else {})}
                           for i, t in enumerate(self.types)}}
 
     @classmethod
@@ -63,7 +91,9 @@ class Calibration:
                    mean=np.array([data["types"][t]["mean"] for t in types], float),
                    std=np.array([data["types"][t]["std"] for t in types], float),
                    samples=tuple(int(data["types"][t].get("samples", 0)) for t in types),
-                   camera=dict(data.get("camera", {})))
+                   camera=dict(data.get("camera", {})),
+                   centres=tuple(CentreModel(**data["types"][t]["centre"]) for t in types)
+                   if all("centre" in data["types"][t] for t in types) else ())
 
 
 @lru_cache(maxsize=4)

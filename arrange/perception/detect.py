@@ -36,6 +36,7 @@ class DetectParams:
     split_depth: float = 0.005  # watershed markers: top-view points at least this far inside the footprint
     min_area: float = 2.0e-4  # smaller blobs are noise (m^2 of footprint)
     cap_depth: float = 0.006  # the top cap: points within this of the object's top
+    base_band: float = 0.011  # points below this height belong to a piece's foot (chess bases are 8-9 mm)
     x_range: tuple[float, float] = (-0.2, 1.0)  # top-view grid extent (world x)
     y_range: tuple[float, float] = (-1.0, 1.0)
     classes: tuple[str, ...] | None = None  # restrict classification to these types (None: all calibrated)
@@ -59,6 +60,7 @@ class Detection:
     """One object seen in the frame (pixel-domain facts plus its features and class).
 
     `cap_uv` / `cap_depth`: pixels of its top cap and their depths (what `locate` back-projects);
+    `base_uv` / `base_depth`: the same for its foot (the lowest centimetre);
     `support_z`: the surface it stands on; `partial`: it touches the image border or an occluder.
     """
 
@@ -66,6 +68,8 @@ class Detection:
     n_pixels: int
     cap_uv: np.ndarray = field(repr=False)
     cap_depth: np.ndarray = field(repr=False)
+    base_uv: np.ndarray = field(repr=False)
+    base_depth: np.ndarray = field(repr=False)
     support_z: float
     height: float
     footprint_area: float
@@ -118,10 +122,32 @@ def height_map(frame: Frame) -> np.ndarray:
     return (np.float32(frame.pose[2, 3]) + frame.depth * rz).astype(np.float32)
 
 
-def background_surface(hmap: np.ndarray, window_px: int) -> np.ndarray:
-    """Grey opening of the height map: the surfaces wider than the window (table, board, tray floor, belt)."""
-    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (window_px, window_px))
-    return cv2.morphologyEx(hmap, cv2.MORPH_OPEN, kernel)
+def background_surface(hmap: np.ndarray, window_px: int, shrink: int = 4) -> np.ndarray:
+    """Grey opening of the height map: the surfaces wider than the window (table, board, tray floor, belt).
+
+    Computed on a `shrink`-times smaller, area-averaged copy (the surfaces are flat, so little is lost)
+    and scaled back up, which keeps it fast at any resolution.
+    """
+    h, w = hmap.shape
+    small = cv2.resize(hmap, (max(1, w // shrink), max(1, h // shrink)), interpolation=cv2.INTER_AREA)
+    k = max(3, (window_px // shrink) | 1)
+    opened = cv2.morphologyEx(small, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_RECT, (k, k)))
+    return cv2.resize(opened, (w, h), interpolation=cv2.INTER_LINEAR)
+
+
+def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Object pixels, the support surface under every pixel, the occluder mask and the table mask."""
+    px = _pixel_size(frame.spec)
+    hmap = cv2.medianBlur(height_map(frame), 3)
+    support = background_surface(hmap, int(round(p.background_size / px)))
+    rel = hmap - support
+    occ = hmap > p.occluder_z
+    core = (rel > p.min_height) & ~occ
+    reach = max(1, int(round(p.footprint_reach / px)))
+    near_core = cv2.dilate(core.view(np.uint8), cv2.getStructuringElement(cv2.MORPH_RECT, (2 * reach + 1,) * 2))
+    fg = (rel > p.edge_height) & (near_core > 0) & ~occ
+    table = ~near_core.astype(bool) & ~occ & (np.abs(rel) < 0.002)
+    return fg, support, occ, table
 
 
 def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
@@ -130,51 +156,36 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     cal = p.calibration if p.calibration is not None else load_calibration()
     spec = frame.spec
     h, w = spec.height, spec.width
-    px = _pixel_size(spec)
-    hmap = cv2.medianBlur(height_map(frame), 3)
-    win = max(3, int(round(p.background_size / px)) | 1)
-    support = background_surface(cv2.medianBlur(hmap, 5), win)
-    rel = hmap - support
-    occ = hmap > p.occluder_z
-    core = (rel > p.min_height) & ~occ
-    reach = max(1, int(round(p.footprint_reach / px)))
-    near_core = cv2.dilate(core.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * reach + 1,) * 2))
-    fg = (rel > p.edge_height) & (near_core > 0) & ~occ
-    table = ~fg & ~occ & (np.abs(rel) < 0.002)
-    rgbf = frame.rgb.astype(np.float32)
-    bright = rgbf.sum(axis=2)
-    table_b = float(np.median(bright[table])) if table.any() else 1.0
+    fg, support, occ, table = foreground(frame, p)
+    tb = frame.rgb[::4, ::4][table[::4, ::4]]
+    table_b = float(np.median(tb.sum(axis=1, dtype=np.float32))) if tb.size else 1.0
 
     vv, uu = np.nonzero(fg)
     if vv.size == 0:
         return Detections((), (w, h), table_b)
     d = frame.depth[vv, uu].astype(np.float64)
     pts = backproject_arrays(uu.astype(np.float64), vv.astype(np.float64), d, frame.K, frame.pose)
-    # top-view grid over the points
-    x0, x1 = p.x_range
-    y0, y1 = p.y_range
-    gx = int(math.ceil((x1 - x0) / p.cell))
-    gy = int(math.ceil((y1 - y0) / p.cell))
-    ix = np.clip(((pts[:, 0] - x0) / p.cell).astype(np.int64), 0, gx - 1)
-    iy = np.clip(((pts[:, 1] - y0) / p.cell).astype(np.int64), 0, gy - 1)
-    lo_x, hi_x, lo_y, hi_y = ix.min(), ix.max() + 1, iy.min(), iy.max() + 1
-    sub = np.zeros((hi_x - lo_x + 6, hi_y - lo_y + 6), np.uint8)
-    cx, cy = ix - lo_x + 3, iy - lo_y + 3
+    # top-view grid over the points' bounding box
+    ix = np.floor((pts[:, 0] - p.x_range[0]) / p.cell).astype(np.int64)
+    iy = np.floor((pts[:, 1] - p.y_range[0]) / p.cell).astype(np.int64)
+    cx, cy = ix - ix.min() + 3, iy - iy.min() + 3
+    sub = np.zeros((int(cx.max()) + 4, int(cy.max()) + 4), np.uint8)
     sub[cx, cy] = 1
     sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
     labels = _split(sub, p)
+    n_labels = int(labels.max()) + 1
+    cell_counts = np.bincount(labels.ravel(), minlength=n_labels)
     lab = labels[cx, cy]
-    # gather the points of each label
     order = np.argsort(lab, kind="stable")
-    lab_sorted = lab[order]
-    bounds = np.searchsorted(lab_sorted, np.arange(1, labels.max() + 2))
-    occ_near = cv2.dilate(occ.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    bounds = np.searchsorted(lab[order], np.arange(0, n_labels + 1))
+    occ_near = cv2.dilate(occ.view(np.uint8), np.ones((7, 7), np.uint8)) > 0
     items = []
-    for k in range(1, labels.max() + 1):
-        sel = order[bounds[k - 1] : bounds[k]]
-        if sel.size < 8:
+    for k in range(1, n_labels):
+        sel = order[bounds[k] : bounds[k + 1]]
+        area = float(cell_counts[k]) * p.cell * p.cell
+        if sel.size < 8 or area < p.min_area:
             continue
-        det = _measure(sel, uu, vv, d, pts, labels == k, rgbf, table_b, support, occ_near, (w, h), p, cal)
+        det = _measure(sel, uu, vv, d, pts, area, frame.rgb, table_b, support, occ_near, (w, h), p, cal)
         if det is not None:
             items.append(det)
     items.sort(key=lambda t: (t.pixel[1], t.pixel[0]))
@@ -214,38 +225,38 @@ def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
     return out
 
 
-def _measure(sel, uu, vv, d, pts, cell_mask, rgbf, table_b, support, occ_near, size, p, cal):  # type: ignore[no-untyped-def]
-    """Features and class of one top-view component (None if it is too small to be an object)."""
-    area = float(cell_mask.sum()) * p.cell * p.cell
-    if area < p.min_area:
-        return None
+def _measure(sel, uu, vv, d, pts, area, rgb, table_b, support, occ_near, size, p, cal):  # type: ignore[no-untyped-def]
+    """Features and class of one top-view component (None if it is too low to be an object)."""
     u, v = uu[sel], vv[sel]
     xyz = pts[sel]
     w, h = size
-    # support surface: the background under the object's footprint (median over its pixels)
-    sz = float(np.median(support[v, u]))
+    sz = float(np.median(support[v, u]))  # the surface it stands on
     hz = xyz[:, 2] - sz
     srt = np.sort(hz)
-    top = float(srt[-3:].mean()) if srt.size >= 3 else float(srt[-1])
+    n = srt.size
+    top = float(srt[-3:].mean())
     if top < p.min_height:
         return None
-    h90, h50 = float(np.percentile(hz, 90)), float(np.percentile(hz, 50))
+    h90, h50 = float(srt[int(0.9 * (n - 1))]), float(srt[int(0.5 * (n - 1))])
     cap = hz > top - p.cap_depth
     cap_xy = xyz[cap, :2]
-    # footprint and cap radius in the top view
+    ci = np.floor(cap_xy / p.cell).astype(np.int64)
+    cap_cells = np.unique(ci[:, 0] * 100003 + ci[:, 1]).size
     radius = math.sqrt(area / math.pi)
-    cap_cells = np.unique(((cap_xy - cap_xy.min(0)) / p.cell).astype(np.int64), axis=0).shape[0]
     cap_radius = math.sqrt(cap_cells * p.cell * p.cell / math.pi)
     upper = hz > 0.5 * top
-    col = rgbf[v[upper], u[upper]].mean(axis=0)
+    col = rgb[v[upper], u[upper]].astype(np.float32).mean(axis=0)
     s = float(col.sum()) + 1e-6
     feats = np.array([top, h90, h50, radius, cap_radius, s / table_b, col[0] / s, col[1] / s])
     partial = bool(u.min() <= 0 or v.min() <= 0 or u.max() >= w - 1 or v.max() >= h - 1)
     occluded = bool(occ_near[v, u].any())
+    base = (hz > p.edge_height) & (hz < p.base_band)
     cls = classify(feats, cal, p.classes, p.min_confidence)
+    ds = d[sel]
     return Detection(
-        pixel=(float(u.mean()), float(v.mean())), n_pixels=int(sel.size),
-        cap_uv=np.column_stack([u[cap], v[cap]]).astype(np.float32), cap_depth=d[sel][cap].astype(np.float32),
+        pixel=(float(u.mean()), float(v.mean())), n_pixels=int(n),
+        cap_uv=np.column_stack([u[cap], v[cap]]).astype(np.float32), cap_depth=ds[cap].astype(np.float32),
+        base_uv=np.column_stack([u[base], v[base]]).astype(np.float32), base_depth=ds[base].astype(np.float32),
         support_z=sz, height=top, footprint_area=area, features=feats,
         color=(float(col[0] / 255), float(col[1] / 255), float(col[2] / 255)),
         classification=cls, partial=partial, occluded=occluded,

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arrange.perception.classify import Calibration, load_calibration
 from arrange.perception.detect import Detection, Detections
 from arrange.sim.camera_model import CameraSpec, backproject
 
@@ -75,16 +76,74 @@ def object_centre(det: Detection, camera: CameraSpec) -> np.ndarray:
     return pts.mean(axis=0)
 
 
-def locate(detections: Detections, camera: CameraSpec) -> Pieces:
-    """Typed world positions of all detections; unclassified or partly visible ones become `UnknownObject`s."""
+def base_points(det: Detection, camera: CameraSpec) -> np.ndarray:
+    """World xy of the visible points of the object's foot (its lowest centimetre)."""
+    if det.base_uv.shape[0] == 0:
+        return np.zeros((0, 2))
+    return backproject(det.base_uv.astype(np.float64), det.base_depth.astype(np.float64), camera)[:, :2]
+
+
+def fit_base_circle(xy: np.ndarray, radius: float, start: np.ndarray, bins: int = 36, rounds: int = 4) -> np.ndarray:
+    """Centre of a circle of known radius through the outer rim of the foot's visible points.
+
+    Per angular bin around the current centre the outermost point is the rim; bins whose outermost point
+    falls well inside the radius are hidden (behind the body) and left out. Gauss-Newton on the rim points.
+    """
+    c = np.asarray(start, float).copy()
+    if xy.shape[0] < 8:
+        return c
+    for _ in range(rounds):
+        rel = xy - c
+        r = np.hypot(rel[:, 0], rel[:, 1])
+        b = ((np.arctan2(rel[:, 1], rel[:, 0]) + np.pi) / (2 * np.pi) * bins).astype(np.int64) % bins
+        best = np.full(bins, -1)
+        order = np.lexsort((r, b))  # by bin, then radius: the last of each bin is its outermost point
+        last = np.r_[b[order][1:] != b[order][:-1], True]
+        best[b[order][last]] = order[last]
+        rim = best[best >= 0]
+        rim = rim[r[rim] > radius - 0.003]
+        if rim.size < 6:
+            return c
+        for _ in range(3):
+            rel = xy[rim] - c
+            dist = np.hypot(rel[:, 0], rel[:, 1])
+            unit = rel / dist[:, None]
+            jtj = unit.T @ unit
+            if np.linalg.cond(jtj) > 1e6:
+                return c
+            c = c + np.linalg.solve(jtj, unit.T @ (dist - radius))
+    return c
+
+
+def centre_xy(det: Detection, camera: CameraSpec, cal: Calibration | None, label: str | None) -> np.ndarray:
+    """The base centre of a detection: top-cap centroid or foot-circle fit, as calibrated for its type,
+    less the calibrated perspective bias along the line from the camera's nadir."""
+    cap = object_centre(det, camera)[:2]
+    model = cal.centre_model(label) if (cal is not None and label is not None) else None
+    if model is None:
+        return cap
+    if model.method == "base" and model.radius > 0:
+        raw = fit_base_circle(base_points(det, camera), model.radius, cap)
+    else:
+        raw = cap
+    nadir = np.asarray(camera.eye[:2], float)
+    return raw - model.radial * (raw - nadir)
+
+
+def locate(detections: Detections, camera: CameraSpec, calibration: Calibration | None = None) -> Pieces:
+    """Typed world positions of all detections; unclassified or partly visible ones become `UnknownObject`s.
+
+    The per-type centre models come from the calibration (the stored one by default).
+    """
+    cal = calibration if calibration is not None else load_calibration()
     if tuple(detections.image_size) != (camera.width, camera.height):
         raise ValueError(f"camera: image size {camera.width}x{camera.height} does not match the detections' "
                          f"{detections.image_size[0]}x{detections.image_size[1]}")
     pieces, unknown = [], []
     for det in detections.items:
-        c = object_centre(det, camera)
-        xy = (float(c[0]), float(c[1]))
         cls = det.classification
+        c = centre_xy(det, camera, cal, cls.label)
+        xy = (float(c[0]), float(c[1]))
         if cls.label is None or det.partial:
             reason = cls.reason or ("partly outside the image" if det.partial else "unclassified")
             if det.partial and cls.label is not None:

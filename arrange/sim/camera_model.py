@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -74,13 +75,7 @@ class CameraSpec:
 
     def pose(self) -> np.ndarray:
         """4x4 camera-to-world transform; the rotation's columns are the camera's x (right), y (down), z (forward)."""
-        eye = np.asarray(self.eye, dtype=float)
-        fwd = _unit(np.asarray(self.target, dtype=float) - eye, "target - eye")
-        right = _unit(np.cross(fwd, np.asarray(self.up, dtype=float)), "forward x up")
-        down = np.cross(fwd, right)
-        t = np.eye(4)
-        t[:3, 0], t[:3, 1], t[:3, 2], t[:3, 3] = right, down, fwd, eye
-        return t
+        return _pose(self.eye, self.target, self.up).copy()
 
     def view_matrix(self) -> np.ndarray:
         """4x4 OpenGL view matrix (world -> camera with x right, y up, looking along -z), as PyBullet's lookAt."""
@@ -101,6 +96,17 @@ class CameraSpec:
             [0.0, 0.0, (fa + n) / (n - fa), 2.0 * fa * n / (n - fa)],
             [0.0, 0.0, -1.0, 0.0],
         ])
+
+
+@lru_cache(maxsize=64)
+def _pose(eye3: Vec3, target: Vec3, up: Vec3) -> np.ndarray:
+    eye = np.asarray(eye3, dtype=float)
+    fwd = _unit(np.asarray(target, dtype=float) - eye, "target - eye")
+    right = _unit(np.cross(fwd, np.asarray(up, dtype=float)), "forward x up")
+    down = np.cross(fwd, right)
+    t = np.eye(4)
+    t[:3, 0], t[:3, 1], t[:3, 2], t[:3, 3] = right, down, fwd, eye
+    return t
 
 
 @dataclass(frozen=True)
@@ -186,12 +192,13 @@ def linearize_depth(zbuffer: np.ndarray, near: float, far: float) -> np.ndarray:
     return (far * near / (far - (far - near) * zb)).astype(np.float32)
 
 
-# The workspace the default overhead camera must cover: table region x 0.1..0.8, y -0.8..0.8 (metres).
-WORKSPACE_X = (0.10, 0.80)
+# The workspace the default overhead camera must cover (metres): the table region x 0.1..0.8, y -0.8..0.8,
+# extended to x = -0.03 because packing objects scatter down to x = 0 beside the arm base.
+WORKSPACE_X = (-0.03, 0.80)
 WORKSPACE_Y = (-0.80, 0.80)
 
 
-def overhead_camera(width: int = 1024, height: int = 448, z: float = 1.25, margin: float = 0.02) -> CameraSpec:
+def overhead_camera(width: int = 1024, height: int = 544, z: float = 1.25, margin: float = 0.02) -> CameraSpec:
     """Camera straight above the workspace centre: image up = +x (away from the arm), image right = -y.
 
     The vertical field of view is chosen so that the whole workspace (plus `margin`) fits at table height.
