@@ -146,24 +146,24 @@ def piece_mesh(letter: str) -> trimesh.Trimesh:
         base = revolve(prof)
         head = extrude_xz([(-1.1, 1.2), (0.9, 1.2), (0.8, 2.3), (1.6, 3.3), (1.75, 4.0), (1.2, 4.55),
                            (0.75, 5.0), (0.55, 5.5), (0.2, 5.0), (-0.15, 5.4), (-0.45, 4.85), (-0.95, 4.1),
-                           (-1.25, 3.0)], 2.0)
+                           (-1.25, 3.0)], 2.3)
         return concat([base, head])
     if letter == "b":
-        prof = _foot(1.65, 0.8) + [(1.15, 0.95), (1.15, 3.2), (0.8, 3.75), (1.1, 3.9), (1.1, 4.1), (0.65, 4.25)]
-        prof += arc(0.0, 5.05, 0.95, -60, 40, 8) + [(0.3, 6.15)]
+        prof = _foot(1.65, 0.8) + [(1.15, 0.95), (1.15, 3.9), (0.8, 4.25), (1.05, 4.35), (1.05, 4.5), (0.6, 4.6)]
+        prof += arc(0.0, 5.35, 0.85, -50, 40, 8) + [(0.3, 6.15)]
         prof += arc(0.0, 6.22, 0.28, -80, 90, 6)
         return revolve(prof)
     if letter == "q":
-        prof = _foot(1.75, 0.9) + [(1.3, 1.05), (1.3, 3.8), (0.85, 4.6), (1.15, 4.75), (1.15, 4.95), (0.8, 5.15),
-                                   (0.9, 5.8), (1.3, 6.5), (1.3, 6.8), (0.6, 6.8)]
-        prof += arc(0.0, 7.05, 0.45, -35, 90, 8)
-        crown = [cone((1.08 * math.cos(a), 1.08 * math.sin(a), 6.75), 0.2, 0.5)
+        prof = _foot(1.75, 0.9) + [(1.3, 1.05), (1.1, 3.0), (1.1, 5.4), (1.3, 5.5), (1.3, 5.7), (0.9, 5.85),
+                                   (1.3, 6.75), (1.3, 6.95), (0.55, 6.95)]
+        prof += arc(0.0, 7.1, 0.4, -20, 90, 8)
+        crown = [cone((1.08 * math.cos(a), 1.08 * math.sin(a), 6.9), 0.2, 0.35)
                  for a in (2 * math.pi * k / 8 for k in range(8))]
         return concat([revolve(prof)] + crown)
     if letter == "k":
-        prof = _foot(1.8, 0.9) + [(1.35, 1.05), (1.35, 4.2), (0.9, 5.0), (1.2, 5.15), (1.2, 5.35), (0.85, 5.55),
-                                  (0.95, 6.2), (1.25, 6.8), (1.25, 7.0), (0.5, 7.25), (0.0, 7.25)]
-        cross = [box((0, 0, 7.85), (0.35, 0.35, 1.3)), box((0, 0, 8.0), (0.95, 0.35, 0.33))]
+        prof = _foot(1.8, 0.9) + [(1.35, 1.05), (1.15, 3.0), (1.15, 6.3), (1.3, 6.4), (1.3, 6.6), (0.95, 6.75),
+                                  (1.25, 7.05), (1.25, 7.3), (0.5, 7.4), (0.0, 7.4)]
+        cross = [box((0, 0, 7.95), (0.35, 0.35, 1.1)), box((0, 0, 8.1), (0.95, 0.35, 0.33))]
         return concat([revolve(prof)] + cross)
     raise ValueError(f"piece letter: unknown {letter!r}")
 
@@ -182,8 +182,9 @@ def pack_mesh(name: str, inset: float = 0.0) -> trimesh.Trimesh:
             m = trimesh.creation.box(extents=(p.sx, p.sy, h))
         elif p.shape == "cylinder":
             m = trimesh.creation.cylinder(radius=p.radius, height=h, sections=SECTIONS)
-        else:
+        else:  # hexagonal prism with two flats facing +-x, so that `width` (across x) is across flats
             m = trimesh.creation.cylinder(radius=p.radius, height=h, sections=6)
+            m.apply_transform(trimesh.transformations.rotation_matrix(math.pi / 6, (0, 0, 1)))
         m.apply_translation((0, 0, (p.z0 + p.z1) / 2))
         meshes.append(m)
     return concat(meshes)

@@ -95,9 +95,9 @@ def test_collision_height_and_grasp_width(client, t):
     try:
         bottom = pb.rayTest((0, 0, -0.1), (0, 0, 0.3), physicsClientId=client)[0]
         assert bottom[0] == body and bottom[3][2] == pytest.approx(0.0, abs=2e-4)
-        assert _ray_width(client, body, kind.grasp_z, axis=1) == pytest.approx(kind.width, abs=1e-3)
+        assert _ray_width(client, body, kind.grasp_z, axis=0) == pytest.approx(kind.width, abs=1e-3)
         if kind.symmetric:
-            assert _ray_width(client, body, kind.grasp_z, axis=0) == pytest.approx(kind.width, abs=1e-3)
+            assert _ray_width(client, body, kind.grasp_z, axis=1) == pytest.approx(kind.width, abs=1e-3)
         ray_top = pb.rayTest((0, 0, 0.3), (0, 0, 0), physicsClientId=client)[0]
         assert ray_top[0] == body and ray_top[3][2] == pytest.approx(kind.height, abs=2e-4)
     finally:
@@ -136,13 +136,34 @@ def test_visual_mesh_matches_kind(t):
     assert 2 * radial[v[:, 2] < 1e-4].max() <= kind.base_width + 1e-4
 
 
+@pytest.mark.parametrize("t", sorted(ALL_KINDS))
+def test_grip_height_clears_palm_and_floor(t):
+    """Gripped at grasp_z, the Panda's palm stays above the top and its finger tips above the base."""
+    kind = ALL_KINDS[t]
+    assert kind.height - kind.grasp_z <= K.PALM_CLEARANCE - 0.005
+    assert kind.grasp_z >= K.FINGERTIP_DEPTH + 0.005
+
+
+def test_width_repeats_after_yaw_period(client):
+    """Turning a non-round object by its yaw period gives the same grasp width across x."""
+    for kind in ALL_KINDS.values():
+        if kind.symmetric:
+            continue
+        for yaw in (0.0, kind.yaw_period, 2 * kind.yaw_period):
+            body = _load(client, kind.urdf, yaw=yaw)
+            try:
+                assert _ray_width(client, body, kind.grasp_z, axis=0) == pytest.approx(kind.width, abs=1e-3)
+            finally:
+                pb.removeBody(body, physicsClientId=client)
+
+
 def test_chess_set_fits_hand_and_board():
     """Pieces: feet under 4 cm, grasp widths 2-3.5 cm, and heights at least 5 mm apart per kind."""
     heights = []
     for letter in "kqrbnp":
         w, b = K.CHESS_KINDS["w" + letter], K.CHESS_KINDS["b" + letter]
         assert (w.height, w.width, w.grasp_z, w.urdf != b.urdf) == (b.height, b.width, b.grasp_z, True)
-        assert w.base_width <= 0.04 and 0.02 <= w.width <= 0.035 and w.max_width < 0.05
+        assert w.base_width <= 0.04 and 0.02 <= w.width <= 0.035 and w.max_width < 0.045
         heights.append(w.height)
     hs = sorted(heights)
     assert min(b - a for a, b in zip(hs, hs[1:], strict=False)) >= 0.005 - 1e-9
@@ -154,14 +175,15 @@ def test_knight_is_not_a_solid_of_revolution():
     mesh = trimesh.load(str(ASSETS / "meshes" / "knight.obj"), force="mesh")
     v = np.asarray(mesh.vertices)
     top = v[v[:, 2] > 0.03]
-    assert top[:, 0].max() - top[:, 0].min() > 1.3 * (top[:, 1].max() - top[:, 1].min())
+    assert top[:, 0].max() + top[:, 0].min() > 0.005  # the muzzle sticks out forward, the mane less so backward
+    assert top[:, 0].max() - top[:, 0].min() > 1.1 * (top[:, 1].max() - top[:, 1].min())
 
 
 def test_packing_objects_fit_tray_and_clear_walls():
     """Every packing class fits a compartment at any yaw and is gripped well above the walls."""
     assert len(K.PACK_KINDS) >= 4
     assert len({k.color for k in K.PACK_KINDS.values()}) == len(K.PACK_KINDS)
-    assert len({(k.height, k.symmetric, k.base_width) for k in K.PACK_KINDS.values()}) == len(K.PACK_KINDS)
+    assert len({(k.height, k.yaw_period, k.base_width) for k in K.PACK_KINDS.values()}) == len(K.PACK_KINDS)
     for k in K.PACK_KINDS.values():
         assert k.base_width < K.TRAY_INNER - 0.002
         assert 0.025 <= k.width <= 0.035

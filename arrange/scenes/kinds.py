@@ -80,7 +80,7 @@ class Design:
     base_width: float
     max_width: float
     mass: float
-    symmetric: bool
+    yaw_period: float  # 0: any closing direction gives `width`
 
 
 def _cyl(r: float, z0: float, z1: float, density: float = 1.0) -> Part:
@@ -90,25 +90,31 @@ def _cyl(r: float, z0: float, z1: float, density: float = 1.0) -> Part:
 CM = 0.01
 
 # Chess pieces: heights 4.5 .. 8.5 cm so that a depth image tells them apart; a weighted base
-# (density 2) keeps them standing; grasp widths 2.0 .. 2.7 cm at the grip height.
+# (density 2) keeps them standing; grasp widths 2.0 .. 2.5 cm at the grip height. The Panda's
+# palm is 3.5 cm above its grasp point, so every piece is gripped at most 2.9 cm below its top
+# (tall pieces on their upper stem); its finger tips reach 1.1 cm below the grasp point.
+PALM_CLEARANCE = 0.035  # palm above the tool point (grasp target) of the Panda hand
+FINGERTIP_DEPTH = 0.0112  # finger tips below the tool point
 PIECES: dict[str, Design] = {
     "p": Design("pawn", (_cyl(1.45 * CM, 0, 0.8 * CM, 2.0), _cyl(1.0 * CM, 0.8 * CM, 2.9 * CM),
                          _cyl(0.9 * CM, 2.9 * CM, 4.5 * CM)),
-                4.5 * CM, 2.0 * CM, 1.9 * CM, 2.9 * CM, 2.9 * CM, 0.025, True),
+                4.5 * CM, 2.0 * CM, 2.0 * CM, 2.9 * CM, 2.9 * CM, 0.025, 0.0),
     "r": Design("rook", (_cyl(1.6 * CM, 0, 0.8 * CM, 2.0), _cyl(1.25 * CM, 0.8 * CM, 3.7 * CM),
                          _cyl(1.45 * CM, 3.7 * CM, 5.0 * CM)),
-                5.0 * CM, 2.5 * CM, 2.2 * CM, 3.2 * CM, 3.2 * CM, 0.035, True),
+                5.0 * CM, 2.5 * CM, 2.4 * CM, 3.2 * CM, 3.2 * CM, 0.035, 0.0),
     "n": Design("knight", (_cyl(1.6 * CM, 0, 0.8 * CM, 2.0), _cyl(1.2 * CM, 0.8 * CM, 5.5 * CM)),
-                5.5 * CM, 2.4 * CM, 2.2 * CM, 3.2 * CM, 4.1 * CM, 0.035, True),
-    "b": Design("bishop", (_cyl(1.65 * CM, 0, 0.8 * CM, 2.0), _cyl(1.15 * CM, 0.8 * CM, 3.7 * CM),
-                           _cyl(0.95 * CM, 3.7 * CM, 6.5 * CM)),
-                6.5 * CM, 2.3 * CM, 2.2 * CM, 3.3 * CM, 3.3 * CM, 0.035, True),
-    "q": Design("queen", (_cyl(1.75 * CM, 0, 0.9 * CM, 2.0), _cyl(1.3 * CM, 0.9 * CM, 4.6 * CM),
-                          _cyl(1.3 * CM, 4.6 * CM, 7.5 * CM)),
-                7.5 * CM, 2.6 * CM, 2.4 * CM, 3.5 * CM, 3.5 * CM, 0.045, True),
-    "k": Design("king", (_cyl(1.8 * CM, 0, 0.9 * CM, 2.0), _cyl(1.35 * CM, 0.9 * CM, 4.6 * CM),
-                         _cyl(1.25 * CM, 4.6 * CM, 7.2 * CM), _cyl(0.3 * CM, 7.2 * CM, 8.5 * CM)),
-                8.5 * CM, 2.7 * CM, 2.5 * CM, 3.6 * CM, 3.6 * CM, 0.050, True),
+                5.5 * CM, 2.4 * CM, 2.8 * CM, 3.2 * CM, 4.2 * CM, 0.035, 0.0),
+    "b": Design("bishop", (_cyl(1.65 * CM, 0, 0.8 * CM, 2.0), _cyl(1.15 * CM, 0.8 * CM, 4.0 * CM),
+                           _cyl(0.9 * CM, 4.0 * CM, 6.5 * CM)),
+                6.5 * CM, 2.3 * CM, 3.6 * CM, 3.3 * CM, 3.3 * CM, 0.035, 0.0),
+    "q": Design("queen", (_cyl(1.75 * CM, 0, 0.9 * CM, 2.0), _cyl(1.3 * CM, 0.9 * CM, 3.0 * CM),
+                          _cyl(1.1 * CM, 3.0 * CM, 5.45 * CM), _cyl(1.3 * CM, 5.45 * CM, 7.1 * CM),
+                          _cyl(0.4 * CM, 7.1 * CM, 7.5 * CM)),
+                7.5 * CM, 2.2 * CM, 4.7 * CM, 3.5 * CM, 3.5 * CM, 0.045, 0.0),
+    "k": Design("king", (_cyl(1.8 * CM, 0, 0.9 * CM, 2.0), _cyl(1.35 * CM, 0.9 * CM, 3.0 * CM),
+                         _cyl(1.15 * CM, 3.0 * CM, 6.35 * CM), _cyl(1.3 * CM, 6.35 * CM, 7.4 * CM),
+                         _cyl(0.3 * CM, 7.4 * CM, 8.5 * CM)),
+                8.5 * CM, 2.3 * CM, 5.7 * CM, 3.6 * CM, 3.6 * CM, 0.050, 0.0),
 }
 PIECE_NAMES = {"k": "king", "q": "queen", "r": "rook", "b": "bishop", "n": "knight", "p": "pawn"}
 
@@ -117,15 +123,16 @@ PIECE_NAMES = {"k": "king", "q": "queen", "r": "rook", "b": "bishop", "n": "knig
 _HEX_R = 1.4 * CM / math.cos(math.pi / 6)  # circumradius of a hexagon 2.8 cm across flats
 PACK_DESIGNS: dict[str, Design] = {
     "red_cube": Design("red_cube", (Part("box", 0, 2.9 * CM, sx=2.9 * CM, sy=2.9 * CM),),
-                       2.9 * CM, 2.9 * CM, 2.3 * CM, 2.9 * CM * math.sqrt(2), 2.9 * CM * math.sqrt(2), 0.035, False),
+                       2.9 * CM, 2.9 * CM, 2.45 * CM, 2.9 * CM * math.sqrt(2), 2.9 * CM * math.sqrt(2), 0.035,
+                       math.pi / 2),
     "green_cylinder": Design("green_cylinder", (_cyl(1.5 * CM, 0, 3.6 * CM),),
-                             3.6 * CM, 3.0 * CM, 2.8 * CM, 3.0 * CM, 3.0 * CM, 0.035, True),
+                             3.6 * CM, 3.0 * CM, 2.8 * CM, 3.0 * CM, 3.0 * CM, 0.035, 0.0),
     "blue_hexprism": Design("blue_hexprism", (Part("hexagon", 0, 3.2 * CM, radius=_HEX_R),),
-                            3.2 * CM, 2.8 * CM, 2.5 * CM, 2 * _HEX_R, 2 * _HEX_R, 0.035, False),
+                            3.2 * CM, 2.8 * CM, 2.5 * CM, 2 * _HEX_R, 2 * _HEX_R, 0.035, math.pi / 3),
     "yellow_cross": Design("yellow_cross", (Part("box", 0, 3.0 * CM, sx=3.0 * CM, sy=1.2 * CM),
                                             Part("box", 0, 3.0 * CM, sx=1.2 * CM, sy=3.0 * CM)),
-                           3.0 * CM, 3.0 * CM, 2.3 * CM, 2 * math.hypot(1.5, 0.6) * CM,
-                           2 * math.hypot(1.5, 0.6) * CM, 0.035, False),
+                           3.0 * CM, 3.0 * CM, 2.45 * CM, 2 * math.hypot(1.5, 0.6) * CM,
+                           2 * math.hypot(1.5, 0.6) * CM, 0.035, math.pi / 2),
 }
 PACK_COLORS: dict[str, Color] = {
     "red_cube": (0.85, 0.12, 0.10),
@@ -138,7 +145,7 @@ PACK_CLASSES: tuple[str, ...] = tuple(PACK_DESIGNS)
 
 def _kind(t: str, urdf: str, d: Design, color: Color, label: str) -> ObjectKind:
     return ObjectKind(type=t, urdf=urdf, height=d.height, width=d.width, grasp_z=d.grasp_z, color=color,
-                      base_width=d.base_width, max_width=d.max_width, mass=d.mass, symmetric=d.symmetric,
+                      base_width=d.base_width, max_width=d.max_width, mass=d.mass, yaw_period=d.yaw_period,
                       label=label)
 
 

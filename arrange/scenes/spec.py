@@ -31,7 +31,9 @@ class ObjectKind:
     `grasp_z` (m). `grasp_z`: height above the base at which to close the fingers.
     `base_width`: diameter of the circle that holds its footprint (for spacing and slots).
     `max_width`: the widest horizontal extent anywhere on the object (how far to open before
-    descending over it). `symmetric`: True if any yaw gives the same grasp width.
+    descending over it). `width` holds when the fingers close along the object's local x axis
+    (its yaw); `yaw_period` (rad) is the turn after which the shape repeats (pi/2 for a cube,
+    pi/3 for a hexagonal prism), 0 when any closing direction gives the same width.
     """
 
     type: str
@@ -43,8 +45,13 @@ class ObjectKind:
     base_width: float = 0.0
     max_width: float = 0.0
     mass: float = 0.0
-    symmetric: bool = True
+    yaw_period: float = 0.0
     label: str = ""
+
+    @property
+    def symmetric(self) -> bool:
+        """True if every closing direction gives the same grasp width (solids of revolution)."""
+        return self.yaw_period == 0.0
 
     def __post_init__(self) -> None:
         if not self.type:
@@ -55,6 +62,8 @@ class ObjectKind:
                 raise ValueError(f"ObjectKind({self.type}).{name}: expected 0 < {name} < 0.5 m, got {v!r}")
         if not (0 < self.grasp_z <= self.height):
             raise ValueError(f"ObjectKind({self.type}).grasp_z: expected 0 < grasp_z <= height, got {self.grasp_z!r}")
+        if not (0.0 <= self.yaw_period <= 2 * math.pi):
+            raise ValueError(f"ObjectKind({self.type}).yaw_period: expected 0 .. 2 pi, got {self.yaw_period!r}")
         if len(self.color) != 3 or not all(0.0 <= c <= 1.0 for c in self.color):
             raise ValueError(f"ObjectKind({self.type}).color: expected 3 values in 0..1, got {self.color!r}")
 

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.021701" rpy="0 0 0"/>
+      <origin xyz="0 0 0.021229" rpy="0 0 0"/>
       <mass value="0.035"/>
-      <inertia ixx="1.4610e-05" ixy="0" ixz="0" iyy="1.4610e-05" iyz="0" izz="3.1368e-06"/>
+      <inertia ixx="1.4092e-05" ixy="0" ixz="0" iyy="1.4092e-05" iyz="0" izz="3.1488e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -21,12 +21,12 @@
       <geometry><cylinder radius="0.0165" length="0.008"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.0225" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0115" length="0.029"/></geometry>
+      <origin xyz="0 0 0.024" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0115" length="0.032"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.051" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0095" length="0.028"/></geometry>
+      <origin xyz="0 0 0.0525" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.025"/></geometry>
     </collision>
   </link>
 </robot>

@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.027488" rpy="0 0 0"/>
+      <origin xyz="0 0 0.02743" rpy="0 0 0"/>
       <mass value="0.05"/>
-      <inertia ixx="2.8046e-05" ixy="0" ixz="0" iyy="2.8046e-05" iyz="0" izz="5.6019e-06"/>
+      <inertia ixx="3.0504e-05" ixy="0" ixz="0" iyy="3.0504e-05" iyz="0" izz="5.4403e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -21,16 +21,20 @@
       <geometry><cylinder radius="0.018" length="0.009"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.0275" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0135" length="0.037"/></geometry>
+      <origin xyz="0 0 0.0195" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0135" length="0.021"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.059" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.0125" length="0.026"/></geometry>
+      <origin xyz="0 0 0.04675" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.0115" length="0.0335"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.0785" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.003" length="0.013"/></geometry>
+      <origin xyz="0 0 0.06875" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.013" length="0.0105"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.0795" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.003" length="0.011"/></geometry>
     </collision>
   </link>
 </robot>

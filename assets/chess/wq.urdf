@@ -7,9 +7,9 @@
       <rolling_friction value="0.0002"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0.029597" rpy="0 0 0"/>
+      <origin xyz="0 0 0.026811" rpy="0 0 0"/>
       <mass value="0.045"/>
-      <inertia ixx="2.7452e-05" ixy="0" ixz="0" iyy="2.7452e-05" iyz="0" izz="4.8239e-06"/>
+      <inertia ixx="2.5822e-05" ixy="0" ixz="0" iyy="2.5822e-05" iyz="0" izz="4.7167e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -21,12 +21,20 @@
       <geometry><cylinder radius="0.0175" length="0.009"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.0275" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.013" length="0.037"/></geometry>
+      <origin xyz="0 0 0.0195" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.013" length="0.021"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0 0 0.0605" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.013" length="0.029"/></geometry>
+      <origin xyz="0 0 0.04225" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.011" length="0.0245"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.06275" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.013" length="0.0165"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 0.073" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.004" length="0.004"/></geometry>
     </collision>
   </link>
 </robot>
