@@ -5,7 +5,7 @@ simulator's ground truth.
 """
 
 from arrange.perception.classify import Calibration, CalibrationError, Classification, load_calibration
-from arrange.perception.detect import Detection, DetectParams, Detections, detect
+from arrange.perception.detect import Detection, Detections, DetectParams, detect
 from arrange.perception.locate import PerceptionError, Piece, Pieces, UnknownObject, locate
 
 __all__ = [

@@ -69,6 +69,7 @@ class Sample:
     type: str
     xy: tuple[float, float]
     detection: Detection
+    noisy: bool = False
 
 
 def collect_samples(kinds: Mapping[str, str], spec: CameraSpec, cfg: CalibrateConfig) -> list[Sample]:
@@ -91,7 +92,7 @@ def collect_samples(kinds: Mapping[str, str], spec: CameraSpec, cfg: CalibrateCo
             c = object_centre(det, spec)[:2]
             k = int(np.argmin(np.linalg.norm(xy - c, axis=1)))
             if np.linalg.norm(xy[k] - c) < 0.01 and not det.partial:
-                out.append(Sample(types[assign[k]], (float(xy[k, 0]), float(xy[k, 1])), det))
+                out.append(Sample(types[assign[k]], (float(xy[k, 0]), float(xy[k, 1])), det, r >= cfg.renders_clean))
     return out
 
 
@@ -121,15 +122,31 @@ def fit_centre(samples: list[Sample], spec: CameraSpec) -> tuple[CentreModel, fl
         coef = float(np.sum(err * off) / max(1e-12, np.sum(off * off)))  # least squares: err ~ coef * off
         resid = np.linalg.norm(err - coef * off, axis=1)
         score = float(np.percentile(resid, 98))
-        if best is None or score < best[1]:
+        # the foot-circle fit costs more time: take it only where it is clearly better (the knight)
+        if best is None or score < (0.7 if method == "base" else 1.0) * best[1]:
             best = (CentreModel(method, float(np.clip(coef, -0.05, 0.05)), radius), score)
     assert best is not None
     return best
 
 
-def fit(samples: list[Sample], spec: CameraSpec, types: Sequence[str]) -> Calibration:
-    """Mean and spread (with floors) of each feature per type, and each type's centre model."""
+def fit(samples: list[Sample], spec: CameraSpec, types: Sequence[str],
+        shapes: Mapping[str, str] | None = None) -> Calibration:
+    """Mean and spread (with floors) of each feature per type, and a centre model per shape.
+
+    `shapes` maps a type to its shape (e.g. "wq" and "bq" share the queen's); the centre models are fitted
+    on the noise-free renders of all types of a shape.
+    """
+    shapes = dict(shapes or {t: t for t in types})
     floor = np.array([STD_FLOOR[f] for f in FEATURES])
+    models: dict[str, CentreModel] = {}
+    for shape in sorted(set(shapes.values())):
+        mine = [s for s in samples if shapes[s.type] == shape and not s.noisy]
+        if len(mine) < 5:
+            raise RuntimeError(f"calibration: only {len(mine)} noise-free samples of shape {shape!r}")
+        model, err = fit_centre(mine, spec)
+        models[shape] = model
+        print(f"{shape:16s} centre by {model.method}: radial bias {model.radial:+.5f}, "
+              f"98th pct error {err * 1000:.2f} mm (noise off)")
     means, stds, counts, centres = [], [], [], []
     for t in types:
         mine = [s for s in samples if s.type == t]
@@ -139,19 +156,19 @@ def fit(samples: list[Sample], spec: CameraSpec, types: Sequence[str]) -> Calibr
         means.append(f.mean(axis=0))
         stds.append(np.maximum(f.std(axis=0), floor))
         counts.append(len(mine))
-        model, err = fit_centre(mine, spec)
-        centres.append(model)
-        print(f"{t:16s} centre by {model.method}: radial bias {model.radial:+.5f}, 98th pct error {err * 1000:.2f} mm")
+        centres.append(models[shapes[t]])
     cam = {"width": spec.width, "height": spec.height, "fov_deg": spec.fov_deg, "eye": list(spec.eye),
            "target": list(spec.target)}
     return Calibration(tuple(types), FEATURES, np.array(means), np.array(stds), tuple(counts), cam, tuple(centres))
 
 
-def scene_kinds() -> dict[str, str]:
-    """Every type of every scene with its asset: the 12 chess pieces and the packing classes."""
+def scene_kinds() -> tuple[dict[str, str], dict[str, str]]:
+    """Every type of every scene with its asset (the 12 chess pieces and the packing classes), and its shape."""
     from arrange.scenes.kinds import CHESS_KINDS, PACK_KINDS
 
-    return {t: k.urdf for t, k in {**CHESS_KINDS, **PACK_KINDS}.items()}
+    urdfs = {t: k.urdf for t, k in {**CHESS_KINDS, **PACK_KINDS}.items()}
+    shapes = {t: (t[1:] if t in CHESS_KINDS else t) for t in urdfs}
+    return urdfs, shapes
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -161,9 +178,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     spec = overhead_camera()
     cfg = CalibrateConfig(renders_clean=args.renders, renders_noisy=args.renders)
-    kinds = scene_kinds()
+    kinds, shapes = scene_kinds()
     samples = collect_samples(kinds, spec, cfg)
-    cal = fit(samples, spec, list(kinds))
+    cal = fit(samples, spec, list(kinds), shapes)
     with open(args.out, "w") as fh:
         json.dump(cal.to_json(), fh, indent=1)
         fh.write("\n")

@@ -120,26 +120,44 @@ class Classification:
     reason: str = ""
 
 
-def classify(features: np.ndarray, cal: Calibration, classes: tuple[str, ...] | None = None,
-             min_confidence: float = 0.5, max_distance: float = MAX_DISTANCE) -> Classification:
-    """Nearest type by normalised distance; confidence = posterior of the best type among the allowed ones."""
-    if len(features) != len(cal.features):
-        raise CalibrationError(f"features: expected {len(cal.features)} values, got {len(features)}")
+def _allowed(cal: Calibration, classes: tuple[str, ...] | None) -> list[int]:
     idx = list(range(len(cal.types))) if classes is None else [cal.types.index(c) for c in classes
                                                                if c in cal.types]
     if not idx:
         raise CalibrationError(f"classes: none of {classes!r} is calibrated (have {cal.types})")
-    z = (features[None, :] - cal.mean[idx]) / cal.std[idx]
-    d2 = np.sum(z * z, axis=1)
-    order = np.argsort(d2)
-    best = int(order[0])
-    ll = -0.5 * (d2 - d2[best])
-    post = float(1.0 / np.sum(np.exp(ll)))
-    dist = math.sqrt(float(d2[best]))
-    name = cal.types[idx[best]]
-    if dist > max_distance:
-        return Classification(None, post, name, dist, f"unlike every calibrated type (distance {dist:.1f})")
-    if post < min_confidence:
-        second = cal.types[idx[int(order[1])]]
-        return Classification(None, post, name, dist, f"ambiguous between {name} and {second} ({post:.2f})")
-    return Classification(name, post, name, dist)
+    return idx
+
+
+def classify_many(features: np.ndarray, cal: Calibration, classes: tuple[str, ...] | None = None,
+                  min_confidence: float = 0.5, max_distance: float = MAX_DISTANCE) -> list[Classification]:
+    """Nearest type by normalised distance for every row of an N x F feature matrix; confidence is the
+    posterior of the best type among the allowed ones (equal priors, the calibrated Gaussians)."""
+    f = np.atleast_2d(np.asarray(features, float))
+    if f.shape[1] != len(cal.features):
+        raise CalibrationError(f"features: expected {len(cal.features)} values, got {f.shape[1]}")
+    idx = _allowed(cal, classes)
+    z = (f[:, None, :] - cal.mean[idx][None]) / cal.std[idx][None]
+    d2 = np.sum(z * z, axis=2)  # N x classes
+    order = np.argsort(d2, axis=1)
+    best = order[:, 0]
+    rows = np.arange(f.shape[0])
+    post = 1.0 / np.sum(np.exp(-0.5 * (d2 - d2[rows, best][:, None])), axis=1)
+    out = []
+    for i in rows:
+        dist = math.sqrt(float(d2[i, best[i]]))
+        name = cal.types[idx[best[i]]]
+        conf = float(post[i])
+        if dist > max_distance:
+            out.append(Classification(None, conf, name, dist, f"unlike every calibrated type (distance {dist:.1f})"))
+        elif conf < min_confidence:
+            second = cal.types[idx[order[i, 1]]] if len(idx) > 1 else name
+            out.append(Classification(None, conf, name, dist, f"ambiguous between {name} and {second} ({conf:.2f})"))
+        else:
+            out.append(Classification(name, conf, name, dist))
+    return out
+
+
+def classify(features: np.ndarray, cal: Calibration, classes: tuple[str, ...] | None = None,
+             min_confidence: float = 0.5, max_distance: float = MAX_DISTANCE) -> Classification:
+    """The class of one feature vector (see `classify_many`)."""
+    return classify_many(np.asarray(features)[None, :], cal, classes, min_confidence, max_distance)[0]

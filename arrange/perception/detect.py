@@ -17,8 +17,8 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from arrange.perception.classify import Calibration, Classification, classify, load_calibration
-from arrange.sim.camera_model import CameraSpec, Frame, backproject_arrays
+from arrange.perception.classify import Calibration, Classification, classify_many, load_calibration
+from arrange.sim.camera_model import CameraSpec, Frame, backproject_arrays, project
 
 FEATURES = ("top", "h90", "h50", "radius", "cap_radius", "bright", "chroma_r", "chroma_g")
 
@@ -176,20 +176,85 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     n_labels = int(labels.max()) + 1
     cell_counts = np.bincount(labels.ravel(), minlength=n_labels)
     lab = labels[cx, cy]
-    order = np.argsort(lab, kind="stable")
-    bounds = np.searchsorted(lab[order], np.arange(0, n_labels + 1))
-    occ_near = cv2.dilate(occ.view(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    # keep the points of components big enough to be objects, sorted by component, then by height
+    area = cell_counts * (p.cell * p.cell)
+    npts = np.bincount(lab, minlength=n_labels)
+    good = (area >= p.min_area) & (npts >= 8)
+    good[0] = False
+    keep = good[lab]
+    if not keep.any():
+        return Detections((), (w, h), table_b)
+    lab, uu, vv, d, pts = lab[keep], uu[keep], vv[keep], d[keep], pts[keep]
+    ix, iy = ix[keep], iy[keep]
+    order = np.lexsort((pts[:, 2], lab))
+    lab, uu, vv, d, pts, ix, iy = lab[order], uu[order], vv[order], d[order], pts[order], ix[order], iy[order]
+    ids, starts, counts = np.unique(lab, return_index=True, return_counts=True)
+    ends = starts + counts
+    dense = np.repeat(np.arange(ids.size), counts)  # 0..n-1 object index of every point
+    m = _measure_all(frame, p, support, occ, table_b, ids, starts, ends, counts, dense, uu, vv, d, pts, ix, iy,
+                     area[ids])
+    cls = classify_many(m["features"], cal, p.classes, p.min_confidence)
     items = []
-    for k in range(1, n_labels):
-        sel = order[bounds[k] : bounds[k + 1]]
-        area = float(cell_counts[k]) * p.cell * p.cell
-        if sel.size < 8 or area < p.min_area:
+    for k in range(ids.size):
+        if m["top"][k] < p.min_height:
             continue
-        det = _measure(sel, uu, vv, d, pts, area, frame.rgb, table_b, support, occ_near, (w, h), p, cal)
-        if det is not None:
-            items.append(det)
+        sl = slice(starts[k], ends[k])
+        cap, base = m["cap"][sl], m["base"][sl]
+        u, v, ds = uu[sl], vv[sl], d[sl]
+        f = m["features"][k]
+        items.append(Detection(
+            pixel=(float(m["pixel"][k, 0]), float(m["pixel"][k, 1])), n_pixels=int(counts[k]),
+            cap_uv=np.column_stack([u[cap], v[cap]]).astype(np.float32), cap_depth=ds[cap].astype(np.float32),
+            base_uv=np.column_stack([u[base], v[base]]).astype(np.float32), base_depth=ds[base].astype(np.float32),
+            support_z=float(m["support"][k]), height=float(m["top"][k]), footprint_area=float(area[ids[k]]),
+            features=f, color=tuple(float(c) for c in m["color"][k]), classification=cls[k],
+            partial=bool(m["partial"][k]), occluded=bool(m["occluded"][k]),
+        ))
     items.sort(key=lambda t: (t.pixel[1], t.pixel[0]))
     return Detections(tuple(items), (w, h), table_b)
+
+
+def _measure_all(frame, p, support, occ, table_b, ids, starts, ends, counts, dense, uu, vv, d, pts, ix, iy,
+                 areas):  # type: ignore[no-untyped-def]
+    """Features of every component at once; points arrive sorted by component, then by height."""
+    n = ids.size
+    w, h = frame.spec.width, frame.spec.height
+    z = pts[:, 2]
+    # the top: mean of the three highest points (robust to a single noisy pixel)
+    top_i = np.maximum(ends - 3, starts)
+    csum = np.r_[0.0, np.cumsum(z)]
+    top_z = (csum[ends] - csum[top_i]) / (ends - top_i)
+    # support: the background surface under the object, read where its top point's column meets the table
+    txy = pts[ends - 1, :2]
+    ground = np.column_stack([txy, np.zeros(n)])
+    uvg = project(ground, frame.spec).uv
+    gu = np.clip(np.round(uvg[:, 0]).astype(np.int64), 0, w - 1)
+    gv = np.clip(np.round(uvg[:, 1]).astype(np.int64), 0, h - 1)
+    sz = support[gv, gu].astype(np.float64)
+    top = top_z - sz
+    hz = z - sz[dense]
+    h90 = hz[starts + ((counts - 1) * 0.9).astype(np.int64)]
+    h50 = hz[starts + ((counts - 1) * 0.5).astype(np.int64)]
+    cap = hz > (top - p.cap_depth)[dense]
+    key = dense[cap] * (1 << 40) + ix[cap] * (1 << 20) + iy[cap]
+    cap_cells = np.bincount(np.unique(key) >> 40, minlength=n)
+    radius = np.sqrt(areas / math.pi)
+    cap_radius = np.sqrt(cap_cells * p.cell * p.cell / math.pi)
+    upper = hz > (0.5 * top)[dense]
+    rgb = frame.rgb[vv[upper], uu[upper]].astype(np.float64)
+    nu = np.maximum(np.bincount(dense[upper], minlength=n), 1)
+    col = np.column_stack([np.bincount(dense[upper], weights=rgb[:, c], minlength=n) for c in range(3)]) / nu[:, None]
+    ssum = col.sum(axis=1) + 1e-6
+    feats = np.column_stack([top, h90, h50, radius, cap_radius, ssum / table_b, col[:, 0] / ssum, col[:, 1] / ssum])
+    umin, umax = np.minimum.reduceat(uu, starts), np.maximum.reduceat(uu, starts)
+    vmin, vmax = np.minimum.reduceat(vv, starts), np.maximum.reduceat(vv, starts)
+    partial = (umin <= 0) | (vmin <= 0) | (umax >= w - 1) | (vmax >= h - 1)
+    occ_near = cv2.dilate(occ.view(np.uint8), np.ones((7, 7), np.uint8))
+    occluded = np.bincount(dense, weights=occ_near[vv, uu], minlength=n) > 0
+    base = (hz > p.edge_height) & (hz < p.base_band)
+    pixel = np.column_stack([np.bincount(dense, weights=uu, minlength=n), np.bincount(dense, weights=vv, minlength=n)])
+    return {"features": feats, "top": top, "support": sz, "cap": cap, "base": base, "color": col / 255.0,
+            "partial": partial, "occluded": occluded, "pixel": pixel / counts[:, None]}
 
 
 def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
@@ -223,41 +288,3 @@ def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
                 out[region & (ws == m + 1)] = nxt
                 nxt += 1
     return out
-
-
-def _measure(sel, uu, vv, d, pts, area, rgb, table_b, support, occ_near, size, p, cal):  # type: ignore[no-untyped-def]
-    """Features and class of one top-view component (None if it is too low to be an object)."""
-    u, v = uu[sel], vv[sel]
-    xyz = pts[sel]
-    w, h = size
-    sz = float(np.median(support[v, u]))  # the surface it stands on
-    hz = xyz[:, 2] - sz
-    srt = np.sort(hz)
-    n = srt.size
-    top = float(srt[-3:].mean())
-    if top < p.min_height:
-        return None
-    h90, h50 = float(srt[int(0.9 * (n - 1))]), float(srt[int(0.5 * (n - 1))])
-    cap = hz > top - p.cap_depth
-    cap_xy = xyz[cap, :2]
-    ci = np.floor(cap_xy / p.cell).astype(np.int64)
-    cap_cells = np.unique(ci[:, 0] * 100003 + ci[:, 1]).size
-    radius = math.sqrt(area / math.pi)
-    cap_radius = math.sqrt(cap_cells * p.cell * p.cell / math.pi)
-    upper = hz > 0.5 * top
-    col = rgb[v[upper], u[upper]].astype(np.float32).mean(axis=0)
-    s = float(col.sum()) + 1e-6
-    feats = np.array([top, h90, h50, radius, cap_radius, s / table_b, col[0] / s, col[1] / s])
-    partial = bool(u.min() <= 0 or v.min() <= 0 or u.max() >= w - 1 or v.max() >= h - 1)
-    occluded = bool(occ_near[v, u].any())
-    base = (hz > p.edge_height) & (hz < p.base_band)
-    cls = classify(feats, cal, p.classes, p.min_confidence)
-    ds = d[sel]
-    return Detection(
-        pixel=(float(u.mean()), float(v.mean())), n_pixels=int(n),
-        cap_uv=np.column_stack([u[cap], v[cap]]).astype(np.float32), cap_depth=ds[cap].astype(np.float32),
-        base_uv=np.column_stack([u[base], v[base]]).astype(np.float32), base_depth=ds[base].astype(np.float32),
-        support_z=sz, height=top, footprint_area=area, features=feats,
-        color=(float(col[0] / 255), float(col[1] / 255), float(col[2] / 255)),
-        classification=cls, partial=partial, occluded=occluded,
-    )

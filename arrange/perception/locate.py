@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arrange.perception.classify import Calibration, load_calibration
+from arrange.perception.classify import Calibration, CentreModel, load_calibration
 from arrange.perception.detect import Detection, Detections
-from arrange.sim.camera_model import CameraSpec, backproject
+from arrange.sim.camera_model import CameraSpec, backproject, backproject_arrays
 
 
 class PerceptionError(RuntimeError):
@@ -83,7 +83,7 @@ def base_points(det: Detection, camera: CameraSpec) -> np.ndarray:
     return backproject(det.base_uv.astype(np.float64), det.base_depth.astype(np.float64), camera)[:, :2]
 
 
-def fit_base_circle(xy: np.ndarray, radius: float, start: np.ndarray, bins: int = 36, rounds: int = 4) -> np.ndarray:
+def fit_base_circle(xy: np.ndarray, radius: float, start: np.ndarray, bins: int = 36, rounds: int = 3) -> np.ndarray:
     """Centre of a circle of known radius through the outer rim of the foot's visible points.
 
     Per angular bin around the current centre the outermost point is the rim; bins whose outermost point
@@ -104,30 +104,52 @@ def fit_base_circle(xy: np.ndarray, radius: float, start: np.ndarray, bins: int 
         rim = rim[r[rim] > radius - 0.003]
         if rim.size < 6:
             return c
-        for _ in range(3):
-            rel = xy[rim] - c
+        pts = xy[rim]
+        for _ in range(2):
+            rel = pts - c
             dist = np.hypot(rel[:, 0], rel[:, 1])
-            unit = rel / dist[:, None]
-            jtj = unit.T @ unit
-            if np.linalg.cond(jtj) > 1e6:
+            ux, uy = rel[:, 0] / dist, rel[:, 1] / dist
+            a, bb, d = float(ux @ ux), float(ux @ uy), float(uy @ uy)
+            det = a * d - bb * bb
+            if det < 1e-3 * (a + d) ** 2:  # rim too one-sided to pin the centre down
                 return c
-            c = c + np.linalg.solve(jtj, unit.T @ (dist - radius))
+            rx, ry = float(ux @ (dist - radius)), float(uy @ (dist - radius))
+            c = c + np.array([d * rx - bb * ry, a * ry - bb * rx]) / det
     return c
 
 
+def centre_model(cal: Calibration | None, label: str | None) -> CentreModel | None:
+    return cal.centre_model(label) if (cal is not None and label is not None) else None
+
+
+def correct_centre(raw: np.ndarray, model: CentreModel | None, camera: CameraSpec) -> np.ndarray:
+    """Remove the calibrated perspective bias (proportional to the offset from the camera's nadir)."""
+    if model is None:
+        return raw
+    return raw - model.radial * (raw - np.asarray(camera.eye[:2], float))
+
+
 def centre_xy(det: Detection, camera: CameraSpec, cal: Calibration | None, label: str | None) -> np.ndarray:
-    """The base centre of a detection: top-cap centroid or foot-circle fit, as calibrated for its type,
+    """The base centre of one detection: top-cap centroid or foot-circle fit, as calibrated for its type,
     less the calibrated perspective bias along the line from the camera's nadir."""
     cap = object_centre(det, camera)[:2]
-    model = cal.centre_model(label) if (cal is not None and label is not None) else None
-    if model is None:
-        return cap
-    if model.method == "base" and model.radius > 0:
+    model = centre_model(cal, label)
+    raw = cap
+    if model is not None and model.method == "base" and model.radius > 0:
         raw = fit_base_circle(base_points(det, camera), model.radius, cap)
-    else:
-        raw = cap
-    nadir = np.asarray(camera.eye[:2], float)
-    return raw - model.radial * (raw - nadir)
+    return correct_centre(raw, model, camera)
+
+
+def _cap_centroids(dets: tuple[Detection, ...], camera: CameraSpec) -> np.ndarray:
+    """Top-cap centroids (world xy) of all detections with one back-projection call."""
+    if not dets:
+        return np.zeros((0, 2))
+    n = np.array([len(d.cap_depth) for d in dets])
+    uv = np.concatenate([d.cap_uv for d in dets]).astype(np.float64)
+    dep = np.concatenate([d.cap_depth for d in dets]).astype(np.float64)
+    pts = backproject_arrays(uv[:, 0], uv[:, 1], dep, camera.intrinsics(), camera.pose())[:, :2]
+    starts = np.r_[0, np.cumsum(n)[:-1]]
+    return np.add.reduceat(pts, starts, axis=0) / np.maximum(n, 1)[:, None]
 
 
 def locate(detections: Detections, camera: CameraSpec, calibration: Calibration | None = None) -> Pieces:
@@ -140,9 +162,14 @@ def locate(detections: Detections, camera: CameraSpec, calibration: Calibration 
         raise ValueError(f"camera: image size {camera.width}x{camera.height} does not match the detections' "
                          f"{detections.image_size[0]}x{detections.image_size[1]}")
     pieces, unknown = [], []
-    for det in detections.items:
+    caps = _cap_centroids(detections.items, camera)
+    for det, cap in zip(detections.items, caps, strict=True):
         cls = det.classification
-        c = centre_xy(det, camera, cal, cls.label)
+        model = centre_model(cal, cls.label)
+        raw = cap
+        if model is not None and model.method == "base" and model.radius > 0:
+            raw = fit_base_circle(base_points(det, camera), model.radius, cap)
+        c = correct_centre(raw, model, camera)
         xy = (float(c[0]), float(c[1]))
         if cls.label is None or det.partial:
             reason = cls.reason or ("partly outside the image" if det.partial else "unclassified")
