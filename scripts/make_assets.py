@@ -106,7 +106,10 @@ def extrude_xz(poly_cm: list[tuple[float, float]], thickness_cm: float) -> trime
 
 
 def concat(meshes: list[trimesh.Trimesh]) -> trimesh.Trimesh:
-    return trimesh.util.concatenate(meshes)
+    """One mesh holding all the given meshes (overlaps are fine for a visual)."""
+    out = trimesh.util.concatenate(meshes)
+    assert isinstance(out, trimesh.Trimesh)
+    return out
 
 
 def write_obj(mesh: trimesh.Trimesh, path: Path, title: str) -> None:
@@ -304,11 +307,11 @@ def board_urdf() -> str:
 def tray_cell_urdf(cls: str | None) -> str:
     """One compartment: floor and four half-thickness walls; origin at the floor's bottom centre."""
     s, ft, wh, wt = K.SQUARE, K.TRAY_FLOOR_THICKNESS, K.TRAY_WALL_HEIGHT, K.TRAY_WALL_THICKNESS / 2
-    parts = [((0, 0, ft / 2), (s, s, ft), "floor")]
+    parts: list[tuple[Vec3, Vec3, str]] = [((0.0, 0.0, ft / 2), (s, s, ft), "floor")]
     zc = ft + wh / 2
     for sign in (-1, 1):
-        parts.append(((sign * (s - wt) / 2, 0, zc), (wt, s, wh), "wall"))
-        parts.append(((0, sign * (s - wt) / 2, zc), (s - 2 * wt, wt, wh), "wall"))
+        parts.append(((sign * (s - wt) / 2, 0.0, zc), (wt, s, wh), "wall"))
+        parts.append(((0.0, sign * (s - wt) / 2, zc), (s - 2 * wt, wt, wh), "wall"))
     vis = "".join(box_visual(xyz, size, mat) for xyz, size, mat in parts)
     col = "".join(box_collision(xyz, size) for xyz, size, _ in parts)
     return (
