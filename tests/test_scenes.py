@@ -283,6 +283,30 @@ def test_twin_worlds_agree():
     assert np.max(np.abs(out[0] - out[1])) <= 1e-9
 
 
+def test_twin_conveyors_agree_after_the_belt_moves():
+    """Two conveyor worlds from one seed agree (to 1e-9) after the belt brought section 1."""
+    cfg = conveyor.Config(n_objects=6, n_sections=2, n_classes=2, belt_speed=0.5, belt_accel=1.0)
+    out = []
+    for _ in range(2):
+        spec = conveyor.sample(np.random.default_rng(9), cfg)
+        with World() as w:
+            built = conveyor.build(w, spec)
+            move = conveyor.present(w, built, 1)
+            out.append((move.steps, np.array([p.pos + p.orn for p in object_poses(w, built)])))
+    assert out[0][0] == out[1][0]
+    assert np.max(np.abs(out[0][1] - out[1][1])) <= 1e-9
+
+
+def test_spec_to_dict_is_json():
+    """`to_dict` gives JSON-ready data listing every placeholder with name, type, position and size."""
+    import json
+
+    spec = chess.sample(np.random.default_rng(0))
+    doc = json.loads(json.dumps(spec.to_dict()))
+    assert doc["target"] == chess.START_FEN and len(doc["placeholders"]) == 32
+    assert doc["placeholders"][0] == {"name": "a1", "pos": [0.3, -0.175, 0.01], "type": "wr", "size": [0.05, 0.05]}
+
+
 def test_slot_contents_and_board_fen():
     """Pieces stood on their target squares are found there; the board FEN equals the target."""
     spec = chess.sample(np.random.default_rng(3), chess.Config(target_fen=EIGHT))

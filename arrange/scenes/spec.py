@@ -157,6 +157,23 @@ class SceneSpec:
         """The kind of object `k`."""
         return self.kinds[self.objects[k].type]
 
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as plain JSON-ready data (for manifests and reports)."""
+        return {
+            "name": self.name,
+            "seed": self.seed,
+            "target": self.target,
+            "start": list(self.start),
+            "end": list(self.end),
+            "objects": [{"type": o.type, "pos": list(o.pos), "yaw": o.yaw, "section": o.section} for o in self.objects],
+            "placeholders": [{"name": s.name, "pos": list(s.pos), "type": s.type, "size": list(s.size)}
+                             for s in self.slots],
+            "fixtures": [{"name": f.name, "urdf": f.urdf, "pos": list(f.pos), "yaw": f.yaw} for f in self.fixtures],
+            "kinds": {t: {"urdf": k.urdf, "height": k.height, "width": k.width, "grasp_z": k.grasp_z,
+                          "color": list(k.color), "label": k.label} for t, k in self.kinds.items()},
+            "extras": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.extras.items()},
+        }
+
     # --- problems --------------------------------------------------------
     def problem(
         self,
