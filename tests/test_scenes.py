@@ -297,6 +297,18 @@ def test_twin_conveyors_agree_after_the_belt_moves():
     assert np.max(np.abs(out[0][1] - out[1][1])) <= 1e-9
 
 
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_spec_pickles(name):
+    """A spec survives pickling (for worker processes) and stays read-only."""
+    import pickle
+
+    spec = SCENES[name].sample(np.random.default_rng(3))
+    back = pickle.loads(pickle.dumps(spec))
+    assert back == spec
+    with pytest.raises(TypeError):
+        back.kinds["x"] = back.kinds[spec.objects[0].type]  # type: ignore[index]
+
+
 def test_spec_to_dict_is_json():
     """`to_dict` gives JSON-ready data listing every placeholder with name, type, position and size."""
     import json

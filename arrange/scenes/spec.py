@@ -140,6 +140,17 @@ class SceneSpec:
             dup = sorted({n for n in names if names.count(n) > 1})
             raise ValueError(f"slots: duplicate slot names {dup}")
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle support (mappingproxy itself cannot be pickled): plain dicts go over the wire."""
+        state = dict(self.__dict__)
+        state["kinds"] = dict(self.kinds)
+        state["extras"] = dict(self.extras)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for k, v in state.items():
+            object.__setattr__(self, k, MappingProxyType(v) if k in ("kinds", "extras") else v)
+
     # --- views -----------------------------------------------------------
     @property
     def sections(self) -> tuple[int, ...]:
