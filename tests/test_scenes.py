@@ -10,7 +10,17 @@ import pybullet as pb
 import pytest
 
 from arrange import problem as P
-from arrange.scenes import SCENES, chess, conveyor, max_speed, object_poses, packing, placement_errors, slot_contents
+from arrange.scenes import (
+    SCENES,
+    chess,
+    conveyor,
+    max_speed,
+    object_poses,
+    packing,
+    placement_errors,
+    slot_contents,
+    slot_types,
+)
 from arrange.scenes import kinds as K
 from arrange.scenes import tray as T
 from arrange.scenes.common import SceneError, body_base_pose, reset_object, scatter
@@ -337,6 +347,7 @@ def test_slot_contents_and_board_fen():
         assert all(v is not None for v in contents.values())
         assert [spec.objects[k].type for k in contents.values()] == [s.type for s in spec.slots]
         assert chess.board_fen_of(spec, object_poses(w, built)) == EIGHT
+        assert slot_types(w, built) == {s.name: s.type for s in spec.slots}
         errs = placement_errors(w, built)
         assert max(errs.values()) == pytest.approx(math.sqrt(2) * 0.001, abs=3e-4)
 

@@ -11,7 +11,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from arrange.scenes import chess, conveyor, packing
-from arrange.scenes.common import SceneError, max_speed, object_poses, placement_errors, slot_contents
+from arrange.scenes.common import (
+    LOAD_FLAGS,
+    SceneError,
+    load_object,
+    max_speed,
+    object_poses,
+    placement_errors,
+    slot_contents,
+    slot_types,
+)
 from arrange.scenes.spec import BuiltScene, Fixture, ObjectKind, ObjectPose, SceneObject, SceneSpec, Slot
 
 
@@ -42,5 +51,5 @@ def sample(name: str, rng: Any, config: Any = None) -> SceneSpec:
 __all__ = [
     "SCENES", "Scene", "SceneError", "sample", "BuiltScene", "Fixture", "ObjectKind", "ObjectPose", "SceneObject",
     "SceneSpec", "Slot", "chess", "conveyor", "packing", "max_speed", "object_poses", "placement_errors",
-    "slot_contents",
+    "slot_contents", "slot_types", "LOAD_FLAGS", "load_object",
 ]

@@ -199,6 +199,12 @@ def slot_contents(world: World, built: BuiltScene) -> dict[str, int | None]:
     return out
 
 
+def slot_types(world: World, built: BuiltScene) -> dict[str, str | None]:
+    """For each slot name the type of the object standing in it, or None (ground truth final state)."""
+    objs = built.spec.objects
+    return {name: (None if k is None else objs[k].type) for name, k in slot_contents(world, built).items()}
+
+
 def placement_errors(world: World, built: BuiltScene) -> dict[str, float]:
     """For each occupied slot, the distance (m) in xy from the slot centre to its object's base centre."""
     poses = object_poses(world, built)
