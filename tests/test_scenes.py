@@ -358,7 +358,7 @@ def test_conveyor_present_moves_next_section_into_window():
     spec = conveyor.sample(np.random.default_rng(6), cfg)
     with World() as w:
         built = conveyor.build(w, spec)
-        w.step(10)
+        w.step(1200)  # 5 s at rest: resting bodies may have gone to sleep; the belt must still carry them
         t0 = w.steps
         move = conveyor.present(w, built, 1)
         assert move.reached and move.error < 1e-3 and move.steps == w.steps - t0
