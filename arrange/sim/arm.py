@@ -37,34 +37,42 @@ class ArmParams:
     waypoint_turn: float = 0.25  # rad of wrist turn between IK solves
     max_waypoints: int = 200
     turn_speed: float = 3.0  # rad/s mean wrist turn rate
+    joint_speed: float = 1.4  # rad/s mean speed of the fastest joint along a line (peak pi/2 times more)
+    posture_gain: float = 0.2  # fraction of the way toward the rest posture per IK solve (null space)
+    max_joint_step: float = 0.12  # rad, largest joint change between waypoints (else more waypoints)
+    wrist_margin: float = 0.25  # rad kept from the wrist limits when choosing between equivalent yaws
     min_move_time: float = 0.05  # s, shortest motion
     max_move_steps: int = 2400  # bound on the steps of one line
     settle_steps: int = 120  # at most this many extra steps to settle at the end of a line
     reach_tol: float = 0.002  # m, tool position error that counts as reached
+    settle_tol: float = 0.001  # m, settling at the end of a line stops at this error
+    check_every: int = 8  # steps between samples of the tool's deviation from its path
     ik_tol: float = 0.001  # m, FK-checked IK position error accepted
     ik_orn_tol: float = 0.02  # rad, FK-checked IK orientation error accepted
     ik_iterations: int = 100
     refine_iterations: int = 30
     joint_margin: float = 0.01  # rad, kept from every joint limit
     finger_force: float = 20.0  # N per finger
-    finger_speed: float = 0.15  # m/s, finger motor velocity limit
+    finger_speed: float = 0.2  # m/s, finger motor velocity limit (the URDF's)
     gear_force: float = 50.0  # N, strength of the gear constraint between the fingers
     finger_friction: float = 1.2
-    finger_spinning_friction: float = 0.01
+    finger_spinning_friction: float = 0.1
     finger_rolling_friction: float = 0.0001
+    finger_stiffness: float = 1e6  # N/m, contact stiffness of the finger pads (the URDF's soft 3e4 lets
+    finger_damping: float = 1e3  # pads sink in and makes many contact points, which is slow and sloppy)
     grip_steps: int = 60  # steps allowed for the fingers to close or open
 
     def __post_init__(self) -> None:
         positive = (
-            "arm_force_scale", "position_gain", "velocity_gain", "reach_tol", "ik_tol", "ik_orn_tol",
-            "finger_force", "finger_speed", "gear_force", "waypoint_spacing", "waypoint_turn", "turn_speed",
-            "min_move_time",
+            "arm_force_scale", "position_gain", "velocity_gain", "reach_tol", "settle_tol", "ik_tol", "ik_orn_tol",
+            "finger_force", "finger_speed", "gear_force", "max_joint_step", "finger_stiffness", "finger_damping",
+            "waypoint_spacing", "waypoint_turn", "turn_speed", "joint_speed", "min_move_time",
         )
         for name in positive:
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a positive number, got {v!r}")
-        for name in ("max_waypoints", "max_move_steps", "ik_iterations", "grip_steps"):
+        for name in ("max_waypoints", "max_move_steps", "ik_iterations", "grip_steps", "check_every"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
@@ -72,7 +80,8 @@ class ArmParams:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 0):
                 raise ValueError(f"{name}: expected an integer >= 0, got {v!r}")
-        for name in ("finger_friction", "finger_spinning_friction", "finger_rolling_friction", "joint_margin"):
+        for name in ("finger_friction", "finger_spinning_friction", "finger_rolling_friction", "joint_margin",
+                     "posture_gain", "wrist_margin"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a non-negative number, got {v!r}")
@@ -97,6 +106,7 @@ class MoveResult:
     pos_error: float
     ik_failures: int
     max_ik_error: float
+    max_deviation: float = 0.0  # m, largest sampled distance of the tool from its commanded path point
 
 
 @dataclass(frozen=True)
@@ -305,7 +315,8 @@ class Arm:
         for f in self.fingers:
             pb.changeDynamics(
                 b, f, lateralFriction=p.finger_friction, spinningFriction=p.finger_spinning_friction,
-                rollingFriction=p.finger_rolling_friction, frictionAnchor=1, physicsClientId=c,
+                rollingFriction=p.finger_rolling_friction, frictionAnchor=1,
+                contactStiffness=p.finger_stiffness, contactDamping=p.finger_damping, physicsClientId=c,
             )
 
     def reset(self, q_arm: tuple[float, ...], width: float) -> None:
@@ -334,6 +345,11 @@ class Arm:
         """The world angle of the fingers' closing direction (mod pi)."""
         R = np.array(pb.getMatrixFromQuaternion(self.tool_pose().orn)).reshape(3, 3)
         return float(math.atan2(R[1, 1], R[0, 1]))
+
+    def tool_pos(self) -> np.ndarray:
+        """The tool point in the world frame (a cheaper `tool_pose().pos`)."""
+        r = pb.getLinkState(self.body, self.tool_link, computeForwardKinematics=1, physicsClientId=self.client)
+        return np.array(r[4])
 
     def finger_gap(self) -> float:
         """Distance between the finger pads (sum of the two finger joint positions)."""
@@ -389,8 +405,15 @@ class Arm:
     ) -> tuple[np.ndarray, float, float]:
         """Damped least-squares steps on the URDF chain, clamped to the joint limits."""
         lo, hi = self.lower[:7], self.upper[:7]
-        best = q
         lam2 = 1e-6
+        # first a null-space step toward a posture facing the target, so that the redundant
+        # elbow does not drift from line to line; it leaves the tool pose unchanged to first order
+        rest = np.array(HOME_Q)
+        rest[0] = math.atan2(target[1], target[0])
+        rest[6] = q[6]
+        _, J = self.chain.jacobian(q)
+        Jp = J.T @ np.linalg.inv(J @ J.T + lam2 * np.eye(6))
+        q = np.clip(q + self.params.posture_gain * (np.eye(7) - Jp @ J) @ (rest - q), lo, hi)
         best_err = math.inf
         best = q
         for _ in range(iterations + 1):
@@ -441,16 +464,24 @@ class Arm:
         dist = float(np.linalg.norm(goal - start))
         n = int(min(p.max_waypoints, max(1, math.ceil(max(dist / p.waypoint_spacing,
                                                                abs(yaw1 - self.yaw) / p.waypoint_turn)))))
-        qs = [self.q_cmd]
-        fails, max_err = 0, 0.0
-        for k in range(1, n + 1):
-            s = k / n
-            wp = start + s * (goal - start)
-            r = self.ik((float(wp[0]), float(wp[1]), float(wp[2])), self.yaw + s * (yaw1 - self.yaw), seed=qs[-1])
-            max_err = max(max_err, r.pos_error)
-            if not r.ok:
-                fails += 1
-            qs.append(np.asarray(r.q))
+        for _ in range(3):  # where the joints move fast for little tool motion, use more waypoints
+            qs = [self.q_cmd]
+            fails, max_err = 0, 0.0
+            for k in range(1, n + 1):
+                s = k / n
+                wp = start + s * (goal - start)
+                r = self.ik((float(wp[0]), float(wp[1]), float(wp[2])), self.yaw + s * (yaw1 - self.yaw),
+                            seed=qs[-1])
+                max_err = max(max_err, r.pos_error)
+                if not r.ok:
+                    fails += 1
+                qs.append(np.asarray(r.q))
+            jump = float(np.abs(np.diff(np.array(qs), axis=0)).max())
+            if jump <= p.max_joint_step or n >= p.max_waypoints:
+                break
+            n = int(min(p.max_waypoints, math.ceil(n * jump / p.max_joint_step * 1.2)))
+        if jump > 2.5 * p.max_joint_step:
+            fails += 1  # a jump between IK branches: moving would sweep the tool off its line
         return np.array(qs), np.array([dist, yaw1]), fails, max_err
 
     def move_line(
@@ -473,10 +504,13 @@ class Arm:
             err = float(np.linalg.norm(np.asarray(self.tool_pose().pos) - goal))
             return MoveResult(False, 0, err, fails, max_err)
         dt = w.config.time_step
-        duration = max(dist / speed, abs(yaw1 - self.yaw) / p.turn_speed, p.min_move_time)
+        joint_travel = float(np.abs(np.diff(qs, axis=0)).sum(axis=0).max())
+        duration = max(dist / speed, abs(yaw1 - self.yaw) / p.turn_speed, joint_travel / p.joint_speed, p.min_move_time)
         n_steps = int(min(p.max_move_steps, math.ceil(duration / dt)))
         m = len(qs) - 1
         steps = 0
+        dev = 0.0
+        start = self.fk(qs[0])[:3, 3]
         for k in range(1, n_steps + 1):
             t = k / n_steps
             s = 0.5 - 0.5 * math.cos(math.pi * t)
@@ -489,30 +523,41 @@ class Arm:
             self._command_arm(q, qd)
             w.step(1)
             steps += 1
+            if k % p.check_every == 0:
+                dev = max(dev, float(np.linalg.norm(self.tool_pos() - (start + s * (goal - start)))))
         self.q_cmd = qs[-1]
         self.yaw = yaw1
         self._command_arm(self.q_cmd)
-        err = float(np.linalg.norm(np.asarray(self.tool_pose().pos) - goal))
+        err = float(np.linalg.norm(self.tool_pos() - goal))
         if settle:
             for _ in range(p.settle_steps):
-                if err <= p.reach_tol * 0.5:
+                if err <= p.settle_tol:
                     break
                 w.step(1)
                 steps += 1
-                err = float(np.linalg.norm(np.asarray(self.tool_pose().pos) - goal))
-        return MoveResult(err <= p.reach_tol, steps, err, 0, max_err)
+                err = float(np.linalg.norm(self.tool_pos() - goal))
+        return MoveResult(err <= p.reach_tol, steps, err, 0, max_err, max(dev, err))
 
     def equivalent_yaw(self, yaw: float, pos: tuple[float, float, float]) -> float:
-        """Of the two equivalent closing angles (yaw, yaw + pi) the one that keeps the wrist mid-range."""
-        az = math.atan2(pos[1], pos[0])
-        best = yaw
-        for k in range(-3, 4):
-            cand = yaw + k * math.pi
-            if abs(_wrap(az - cand - math.pi / 4) - _wrap(az - best - math.pi / 4)) > 1e-12 and abs(
-                    _wrap(az - cand - math.pi / 4)) < abs(_wrap(az - best - math.pi / 4)):
-                best = cand
-        # keep the numeric value close to the current yaw so that interpolation turns the short way
-        return best + 2 * math.pi * round((self.yaw - best) / (2 * math.pi))
+        """Of the equivalent closing angles yaw + k pi (the grip is symmetric) the one nearest the current
+        yaw that keeps the wrist joint inside its limits (with a margin) at `pos`; an unwrapped value."""
+        # pointing down, the wrist angle follows q7 ~ q1 - yaw + const along any continuous motion
+        const = float(self.q_cmd[6] - self.q_cmd[0] + self.yaw)
+        q1 = math.atan2(pos[1], pos[0])
+        lo, hi = self.lower[6] + self.params.wrist_margin, self.upper[6] - self.params.wrist_margin
+        base = yaw + math.pi * round((self.yaw - yaw) / math.pi)
+        cands = sorted((base + k * math.pi for k in range(-3, 4)), key=lambda c: abs(c - self.yaw))
+        for c in cands:
+            if lo <= q1 - c + const <= hi:
+                return c
+        mid = 0.5 * (lo + hi)
+        return min(cands, key=lambda c: abs(q1 - c + const - mid))
+
+    def set_fingers(self, width: float, force: float | None = None) -> None:
+        """Command a finger gap without waiting (the fingers move during the next motion)."""
+        if not (0.0 <= width <= MAX_FINGER_WIDTH):
+            raise ValueError(f"width: expected 0..{MAX_FINGER_WIDTH} m, got {width!r}")
+        self._command_fingers(width / 2, self.params.finger_force if force is None else force)
 
     def grip(self, width: float, force: float | None = None, min_steps: int = 0) -> GripResult:
         """Drive both fingers toward a gap of `width` with force-limited motors; stop when they rest."""

@@ -24,6 +24,7 @@ class WorldConfig:
     table_y: tuple[float, float] = (-0.90, 0.90)  # extent of the table top along y (m)
     table_thickness: float = 0.05
     table_friction: float = 0.6
+    sleeping: bool = True  # let resting movable bodies sleep (skipped by the solver until touched)
 
     def __post_init__(self) -> None:
         if not (0 < self.time_step <= 0.05):
@@ -98,12 +99,25 @@ class World:
         if found is None:
             raise SimError(f"URDF not found: {path} (looked in {', '.join(str(c.parent) for c in candidates)})")
         try:
-            return pb.loadURDF(
+            body = pb.loadURDF(
                 str(found), list(pos), list(orn), useFixedBase=fixed, flags=flags,
                 globalScaling=scale, physicsClientId=self.client,
             )
         except pb.error as e:
             raise SimError(f"failed to load URDF {found}: {e}") from None
+        if not fixed:
+            self.allow_sleep(body)
+        return body
+
+    def allow_sleep(self, body: int) -> None:
+        """Let a movable body sleep when it rests (if `config.sleeping`); contact wakes it again.
+
+        Resting objects then cost the solver nothing, which makes crowded scenes several times
+        faster to step; the simulation stays deterministic.
+        """
+        if self.config.sleeping:
+            pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING,
+                              physicsClientId=self.client)
 
     def add_table(self) -> int:
         """Add the fixed table box (its top at `table_height`) once; later calls return the same body."""

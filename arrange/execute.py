@@ -1,0 +1,195 @@
+"""Run a `Plan` on the simulated arm: approach, descend, grip, lift, carry, lower, release, retreat.
+
+Objects are held by finger friction only (no constraints, nothing is teleported). Whether a
+grasp holds is judged from the finger gap alone (no simulator ground truth): closed on nothing,
+the fingers meet; holding an object, they stop at about its width. A failed grasp is retried a
+bounded number of times; every step gets a typed outcome with its step count and simulated time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from arrange.plan import PickPlace, Plan
+from arrange.sim.arm import Arm, MoveResult
+from arrange.sim.world import World
+
+Outcome = Literal["placed", "grasped", "reached", "dropped", "ik_failure"]
+OUTCOMES: tuple[str, ...] = ("placed", "grasped", "reached", "dropped", "ik_failure")
+
+
+@dataclass(frozen=True)
+class ExecuteParams:
+    """Tunables of execution: speeds (m/s), grasp checks, retries and small offsets (m)."""
+
+    transit_speed: float = 0.8  # empty and carrying moves at travel height
+    approach_speed: float = 0.35  # descending to grip and lifting
+    place_speed: float = 0.25  # lowering onto the slot
+    retreat_speed: float = 0.5
+    place_gap: float = 0.002  # m, object base above the slot surface when released
+    hold_fraction: float = 0.5  # held if the finger gap stays above this fraction of the expected width
+    min_hold_gap: float = 0.004  # m, and above this absolute gap
+    slip_tolerance: float = 0.003  # m, the gap may shrink this much between closing and lifting
+    max_attempts: int = 3  # grasp attempts per step
+    grip_settle_steps: int = 6  # steps to let the squeeze build before lifting
+    release_settle_steps: int = 4
+    final_settle_steps: int = 30  # after the last step, before returning
+
+    def __post_init__(self) -> None:
+        for name in ("transit_speed", "approach_speed", "place_speed", "retreat_speed", "hold_fraction"):
+            v = getattr(self, name)
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"{name}: expected a positive number, got {v!r}")
+        for name in ("place_gap", "min_hold_gap", "slip_tolerance"):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")
+        if not (isinstance(self.max_attempts, int) and 1 <= self.max_attempts <= 10):
+            raise ValueError(f"max_attempts: expected an integer in 1..10, got {self.max_attempts!r}")
+        for name in ("grip_settle_steps", "release_settle_steps", "final_settle_steps"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and 0 <= v <= 10000):
+                raise ValueError(f"{name}: expected an integer in 0..10000, got {v!r}")
+
+
+@dataclass(frozen=True)
+class StepLog:
+    """What happened in one pick-and-place step.
+
+    `outcome`: placed (released at its slot), grasped (held but not brought down at the slot),
+    reached (got to the object but no grasp held after all attempts), dropped (lost while carrying),
+    ik_failure (a pose on the way could not be reached). `grip_gap`/`lift_gap`: finger gap after
+    closing and after lifting on the last attempt (m).
+    """
+
+    index: int
+    item: int
+    placeholder: int
+    outcome: Outcome
+    attempts: int
+    steps: int
+    sim_seconds: float
+    grip_gap: float
+    lift_gap: float
+    carry_gap: float
+    max_ik_error: float
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class ExecutionLog:
+    """The log of a plan's run: one `StepLog` per step, totals of steps and simulated time."""
+
+    steps: tuple[StepLog, ...]
+    total_steps: int
+    sim_seconds: float
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """How many steps ended with each outcome."""
+        out = dict.fromkeys(OUTCOMES, 0)
+        for s in self.steps:
+            out[s.outcome] += 1
+        return out
+
+    @property
+    def all_placed(self) -> bool:
+        return all(s.outcome == "placed" for s in self.steps)
+
+
+class _Tally:
+    """Counts physics steps and the worst IK error of the motions of one step."""
+
+    def __init__(self) -> None:
+        self.steps = 0
+        self.ik = 0.0
+
+    def add(self, r: MoveResult) -> MoveResult:
+        self.steps += r.steps
+        self.ik = max(self.ik, r.max_ik_error)
+        return r
+
+
+def execute(world: World, arm: Arm, plan: Plan, params: ExecuteParams | None = None,
+            go_home: bool = True) -> ExecutionLog:
+    """Carry out every step of `plan` in order with `arm` in `world`; return the typed log."""
+    prm = params or ExecuteParams()
+    t0, s0 = world.sim_time, world.steps
+    logs = []
+    for st in plan.steps:
+        logs.append(_run_step(world, arm, plan, st, prm))
+    if go_home:
+        arm.move_line(plan.end, speed=prm.transit_speed, settle=False)
+    world.step(prm.final_settle_steps)
+    return ExecutionLog(tuple(logs), world.steps - s0, world.sim_time - t0)
+
+
+def _held(gap: float, st: PickPlace, prm: ExecuteParams) -> bool:
+    return gap > max(prm.min_hold_gap, prm.hold_fraction * st.grasp_width)
+
+
+def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecuteParams) -> StepLog:
+    t0, s0 = world.sim_time, world.steps
+    tally = _Tally()
+    px, py, pz = st.pick
+    qx, qy, qz = st.place
+    grip_z = pz + st.grasp_z
+    travel = plan.travel_z
+    grip_gap = lift_gap = carry_gap = 0.0
+
+    def log(outcome: Outcome, attempts: int, msg: str = "") -> StepLog:
+        return StepLog(st.index, st.item, st.placeholder, outcome, attempts, world.steps - s0,
+                       world.sim_time - t0, grip_gap, lift_gap, carry_gap, tally.ik, msg)
+
+    # go above the object, opening the fingers on the way
+    arm.set_fingers(st.open_width)
+    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, settle=False))
+    if r.ik_failures:
+        return log("ik_failure", 0, f"no IK above the pick point {st.pick[:2]}")
+    held = False
+    attempts = 0
+    for attempt in range(prm.max_attempts):
+        attempts = attempt + 1
+        yaw = st.pick_yaw if attempt == 0 else st.pick_yaw + (0.5 * math.pi if attempt % 2 else 0.0)
+        if attempt:
+            tally.add(arm.move_line((px, py, travel), yaw, speed=prm.approach_speed, settle=False))
+        arm.grip(st.open_width)
+        r = tally.add(arm.move_line((px, py, grip_z), yaw, speed=prm.approach_speed))
+        if r.ik_failures:
+            return log("ik_failure", attempts, f"no IK at the grasp pose {st.pick[:2]} z={grip_z:.3f}")
+        g = arm.grip(0.0, min_steps=prm.grip_settle_steps)
+        grip_gap = g.gap
+        if not _held(grip_gap, st, prm):
+            arm.grip(st.open_width)
+            continue
+        r = tally.add(arm.move_line((px, py, travel), speed=prm.approach_speed, settle=False))
+        lift_gap = arm.finger_gap()
+        if _held(lift_gap, st, prm) and lift_gap > grip_gap - prm.slip_tolerance:
+            held = True
+            break
+        # slipped out while lifting: open above the pick point and try again
+        arm.grip(st.open_width)
+    if not held:
+        return log("reached", attempts, "the grasp did not hold after lifting")
+
+    # carry over to the slot and check the object is still between the fingers
+    r = tally.add(arm.move_line((qx, qy, travel), st.place_yaw, speed=prm.transit_speed))
+    carry_gap = arm.finger_gap()
+    if r.ik_failures:
+        return log("ik_failure", attempts, f"no IK above the slot {st.slot or st.place[:2]}")
+    if not _held(carry_gap, st, prm):
+        arm.grip(st.open_width)
+        return log("dropped", attempts, "the finger gap closed while carrying")
+    r = tally.add(arm.move_line((qx, qy, qz + st.grasp_z + prm.place_gap), speed=prm.place_speed))
+    if r.ik_failures:
+        return log("grasped", attempts, f"no IK at the place pose {st.slot or st.place[:2]}")
+    carry_gap = arm.finger_gap()
+    if not _held(carry_gap, st, prm):
+        arm.grip(st.open_width)
+        tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed))
+        return log("dropped", attempts, "the finger gap closed while lowering")
+    arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+    tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed, settle=False))
+    return log("placed", attempts)

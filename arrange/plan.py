@@ -1,0 +1,312 @@
+"""A tour turned into pick-and-place steps: where to grip, how wide, at which yaw, where to put down.
+
+Pure data and geometry (no simulator): pick points are the problem's item positions (from
+perception in a demo), place points the slot centres of the scene spec, grasp height and width
+come from the object kinds. The closing direction of the fingers (yaw) is chosen per step to
+keep the fingers and the hand clear of the objects standing nearby at that moment.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from arrange.problem import Problem
+from arrange.solver.types import Move
+
+# Gripper geometry in the tool frame (u: closing direction, v: across it, z: up from the tool point).
+FINGER_THICKNESS = 0.012  # m, outward extent of a finger pad beyond its inner face (near the tip)
+FINGER_HALF_WIDTH = 0.0105  # m, half the finger's extent along v
+FINGER_BOTTOM = -0.007  # m, fingertips below the tool point
+FINGER_TOP = 0.047
+HAND_HALF_LENGTH = 0.104  # m, along u
+HAND_HALF_WIDTH = 0.032  # m, along v
+HAND_BOTTOM = 0.039  # m, above the tool point
+MAX_OPEN = 0.08  # m, widest finger gap
+CLEARANCE_CAP = 0.05  # clearances beyond this count as "free"
+
+
+@dataclass(frozen=True)
+class PlanParams:
+    """Tunables of planning: finger opening margin, travel height margin and yaw search."""
+
+    open_margin: float = 0.008  # m, each side, beyond the object's widest extent
+    travel_margin: float = 0.025  # m, carried objects pass this far above the tallest object
+    yaw_candidates: int = 24  # symmetric objects: yaws tried in [0, pi)
+    good_clearance: float = 0.012  # m, clearances at least this large count as equally good
+    hand_margin: float = 0.006  # m, the hand stays this far above the top of the object it grips
+    tip_depth: float = 0.015  # m, the fingertips reach at least this far below the object's top
+    rest_z: float = 0.25  # m, tool height at the start and end point
+
+    def __post_init__(self) -> None:
+        for name in ("open_margin", "travel_margin", "rest_z", "hand_margin", "tip_depth", "good_clearance"):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")
+        if not (isinstance(self.yaw_candidates, int) and 1 <= self.yaw_candidates <= 360):
+            raise ValueError(f"yaw_candidates: expected an integer in 1..360, got {self.yaw_candidates!r}")
+
+
+@dataclass(frozen=True)
+class PickPlace:
+    """One step: pick item `item` at `pick` (base centre) and put it on `place` (slot surface centre).
+
+    `grasp_z` is the tool height above the object's base when closing, `grasp_width` the expected
+    gap between the fingers when holding it, `open_width` the gap when approaching. Yaws are the
+    world angles of the closing direction at pick and at place; the clearances (m) say how close the
+    gripper comes to a neighbour there (CLEARANCE_CAP when nothing is near).
+    """
+
+    index: int
+    item: int
+    placeholder: int
+    type: str
+    section: int
+    pick: tuple[float, float, float]
+    place: tuple[float, float, float]
+    grasp_z: float
+    grasp_width: float
+    open_width: float
+    height: float
+    pick_yaw: float
+    place_yaw: float
+    pick_clearance: float
+    place_clearance: float
+    slot: str = ""
+
+    @property
+    def yaw(self) -> float:
+        """The closing angle at the pick."""
+        return self.pick_yaw
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Pick-and-place steps in tour order, with the travel height and the rest points."""
+
+    steps: tuple[PickPlace, ...]
+    travel_z: float
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    name: str = ""
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def section(self, s: int) -> Plan:
+        """The sub-plan of one section (the conveyor runs one section per belt stop)."""
+        return Plan(tuple(st for st in self.steps if st.section == s), self.travel_z, self.start, self.end,
+                    f"{self.name}[section {s}]")
+
+    @property
+    def sections(self) -> tuple[int, ...]:
+        return tuple(sorted({st.section for st in self.steps}))
+
+
+class PlanError(ValueError):
+    """A tour cannot be planned (index out of range, type mismatch, unknown kind); names the field."""
+
+
+def make_plan(
+    problem: Problem,
+    tour: Sequence[Move],
+    spec: Any,
+    params: PlanParams | None = None,
+    item_yaw: Sequence[float] | None = None,
+    pick_z: float | Sequence[float] | None = None,
+    placeholder_slots: Sequence[int] | None = None,
+) -> Plan:
+    """Turn a tour of `problem` into steps using the kinds and slots of the scene `spec`.
+
+    `item_yaw`: the objects' yaws as perceived (only used for kinds that are not symmetric; 0 if
+    unknown). `pick_z`: height of the surface the items stand on (one value or one per item;
+    default: the item's third coordinate if the problem is 3D, else `spec.extras["pick_z"]`, else
+    the table top 0). `placeholder_slots`: the slot index of each placeholder (default: the
+    identity, as `spec.problem` builds it).
+    """
+    prm = params or PlanParams()
+    kinds: Mapping[str, Any] = spec.kinds
+    slots = spec.slots
+    n, m = problem.n_items, problem.n_placeholders
+    ph_slot = list(range(m)) if placeholder_slots is None else [int(k) for k in placeholder_slots]
+    if len(ph_slot) != m:
+        raise PlanError(f"placeholder_slots: expected {m} slot indices, got {len(ph_slot)}")
+    for k, si in enumerate(ph_slot):
+        if not (0 <= si < len(slots)):
+            raise PlanError(f"placeholder_slots[{k}]: {si!r} is not a slot index (0..{len(slots) - 1})")
+    if item_yaw is not None and len(item_yaw) != n:
+        raise PlanError(f"item_yaw: expected {n} yaws (one per item), got {len(item_yaw)}")
+    zs = _pick_heights(problem, spec, pick_z)
+    for it in problem.items:
+        if it.type not in kinds:
+            raise PlanError(f"items: type {it.type!r} has no object kind in scene {getattr(spec, 'name', '')!r}")
+    seen_i: set[int] = set()
+    seen_p: set[int] = set()
+    for k, mv in enumerate(tour):
+        if not (0 <= mv.item < n):
+            raise PlanError(f"tour[{k}].item: {mv.item!r} is not an item index (0..{n - 1})")
+        if not (0 <= mv.placeholder < m):
+            raise PlanError(f"tour[{k}].placeholder: {mv.placeholder!r} is not a placeholder index (0..{m - 1})")
+        if mv.item in seen_i:
+            raise PlanError(f"tour[{k}].item: item {mv.item} is moved twice")
+        if mv.placeholder in seen_p:
+            raise PlanError(f"tour[{k}].placeholder: placeholder {mv.placeholder} is filled twice")
+        it, ph = problem.items[mv.item], problem.placeholders[mv.placeholder]
+        if it.type != ph.type:
+            raise PlanError(f"tour[{k}]: item {mv.item} of type {it.type!r} into placeholder "
+                            f"{mv.placeholder} of type {ph.type!r}")
+        seen_i.add(mv.item)
+        seen_p.add(mv.placeholder)
+
+    tallest = max(kinds[it.type].height for it in problem.items)
+    grip_max = max(grasp_height(kinds[it.type], prm) for it in problem.items)
+    surf = max([*zs, *(sl.pos[2] for sl in slots)])
+    travel_z = surf + grip_max + tallest + prm.travel_margin
+
+    # the scene as the plan sees it: where each object stands now (x, y, z_base, radius, height)
+    standing: dict[tuple[str, int], tuple[float, float, float, float, float]] = {}
+    for i, it in enumerate(problem.items):
+        kd = kinds[it.type]
+        standing[("item", i)] = (it.pos[0], it.pos[1], zs[i], _radius(kd), kd.height)
+    steps = []
+    yaw_now = 0.0  # the closing angle of the previous grasp: prefer turning the wrist little
+    for k, mv in enumerate(tour):
+        it = problem.items[mv.item]
+        kd = kinds[it.type]
+        slot = slots[ph_slot[mv.placeholder]]
+        pick = (float(it.pos[0]), float(it.pos[1]), float(zs[mv.item]))
+        place = (float(slot.pos[0]), float(slot.pos[1]), float(slot.pos[2]))
+        open_w = min(MAX_OPEN, max(kd.width, _max_width(kd)) + 2 * prm.open_margin)
+        del standing[("item", mv.item)]
+        others = list(standing.values())
+        obj_yaw = 0.0 if item_yaw is None else float(item_yaw[mv.item])
+        if getattr(kd, "symmetric", True):
+            cands = [math.pi * j / prm.yaw_candidates for j in range(prm.yaw_candidates)]
+        else:
+            cands = [obj_yaw + 0.5 * math.pi * j for j in range(2)]
+        gz = grasp_height(kd, prm)
+        pick_yaw, pick_cl = _best_yaw(cands, pick, gz, open_w, others, yaw_now, prm.good_clearance)
+        if getattr(kd, "symmetric", True):
+            place_cands = cands
+        else:  # keep the object's faces square to the slot: turn by a multiple of 90 degrees overall
+            place_cands = [pick_yaw - obj_yaw + 0.5 * math.pi * j for j in range(2)]
+        place_yaw, place_cl = _best_yaw(place_cands, place, gz, open_w, others, pick_yaw, prm.good_clearance)
+        yaw_now = place_yaw
+        steps.append(PickPlace(
+            index=k, item=mv.item, placeholder=mv.placeholder, type=it.type, section=it.section,
+            pick=pick, place=place, grasp_z=gz, grasp_width=float(kd.width),
+            open_width=float(open_w), height=float(kd.height), pick_yaw=_wrap_half(pick_yaw),
+            place_yaw=_wrap_half(place_yaw), pick_clearance=pick_cl, place_clearance=place_cl,
+            slot=str(getattr(slot, "name", "")),
+        ))
+        standing[("slot", mv.placeholder)] = (place[0], place[1], place[2], _radius(kd), kd.height)
+    start = (float(problem.start[0]), float(problem.start[1]), max(prm.rest_z, travel_z))
+    end = (float(problem.end[0]), float(problem.end[1]), max(prm.rest_z, travel_z))
+    return Plan(tuple(steps), float(travel_z), start, end, problem.name)
+
+
+def grasp_height(kind: Any, params: PlanParams) -> float:
+    """Tool height above the object's base for gripping: the kind's `grasp_z`, raised where needed so
+    that the hand (HAND_BOTTOM above the tool point) clears the object's top, and kept low enough
+    for the fingertips to reach `tip_depth` below that top."""
+    need = kind.height - HAND_BOTTOM + params.hand_margin
+    cap = kind.height - params.tip_depth - FINGER_BOTTOM
+    return float(min(max(kind.grasp_z, need), max(cap, kind.grasp_z)))
+
+
+def _pick_heights(problem: Problem, spec: Any, pick_z: float | Sequence[float] | None) -> list[float]:
+    n = problem.n_items
+    if pick_z is None:
+        if problem.dim == 3:
+            return [float(it.pos[2]) for it in problem.items]
+        z = float(getattr(spec, "extras", {}).get("pick_z", 0.0))
+        return [z] * n
+    if isinstance(pick_z, int | float):
+        return [float(pick_z)] * n
+    zs = [float(v) for v in pick_z]
+    if len(zs) != n:
+        raise PlanError(f"pick_z: expected {n} heights (one per item), got {len(zs)}")
+    return zs
+
+
+def _max_width(kind: Any) -> float:
+    return float(getattr(kind, "max_width", 0.0) or kind.width)
+
+
+def _radius(kind: Any) -> float:
+    """Radius of the circle that holds the object's footprint at any height."""
+    return 0.5 * max(float(getattr(kind, "base_width", 0.0) or 0.0), _max_width(kind), float(kind.width))
+
+
+def _wrap_half(a: float) -> float:
+    """An angle taken modulo pi into [-pi/2, pi/2) (the two fingers are alike)."""
+    return (a + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+
+
+def _best_yaw(
+    cands: Sequence[float], at: tuple[float, float, float], grasp_z: float, open_w: float,
+    others: Sequence[tuple[float, float, float, float, float]], prefer: float, good: float,
+) -> tuple[float, float]:
+    """The candidate yaw with the largest gripper clearance near `at` (clearances above `good` count
+    alike); among equals the one needing the least wrist turn from `prefer` (mod pi)."""
+    near = [o for o in others if math.hypot(o[0] - at[0], o[1] - at[1]) < HAND_HALF_LENGTH + o[3] + CLEARANCE_CAP]
+    scored = []
+    for yaw in cands:
+        cl = gripper_clearance(yaw, at, grasp_z, open_w, near)
+        turn = abs(_wrap_half(yaw - prefer))
+        scored.append((-min(cl, good), turn, yaw, cl))
+    scored.sort(key=lambda t: (round(t[0], 9), t[1]))
+    _, _, yaw, cl = scored[0]
+    return yaw, min(cl, CLEARANCE_CAP)
+
+
+def gripper_clearance(
+    yaw: float, at: tuple[float, float, float], grasp_z: float, open_w: float,
+    others: Sequence[tuple[float, float, float, float, float]],
+) -> float:
+    """Smallest horizontal gap (m) between the open gripper at its grasp pose and the objects `others`.
+
+    The gripper is two finger boxes and the hand box (tool frame); each object is an upright
+    cylinder (x, y, z_base, radius, height). Boxes that are above an object's top do not count.
+    Negative means overlap.
+    """
+    tool_z = at[2] + grasp_z
+    cu, su = math.cos(yaw), math.sin(yaw)
+    half = open_w / 2
+    boxes = (  # (u0, u1, v half, z bottom relative to the tool)
+        (half, half + FINGER_THICKNESS, FINGER_HALF_WIDTH, FINGER_BOTTOM),
+        (-half - FINGER_THICKNESS, -half, FINGER_HALF_WIDTH, FINGER_BOTTOM),
+        (-HAND_HALF_LENGTH, HAND_HALF_LENGTH, HAND_HALF_WIDTH, HAND_BOTTOM),
+    )
+    best = CLEARANCE_CAP
+    for ox, oy, oz, r, h in others:
+        dx, dy = ox - at[0], oy - at[1]
+        u = dx * cu + dy * su
+        v = -dx * su + dy * cu
+        top = oz + h
+        for u0, u1, vh, zb in boxes:
+            if top <= tool_z + zb:
+                continue
+            du = max(u0 - u, 0.0, u - u1)
+            dv = max(abs(v) - vh, 0.0)
+            d = math.hypot(du, dv) - r
+            if du == 0.0 and dv == 0.0:
+                d = -r - min(u - u0, u1 - u, vh - abs(v))
+            best = min(best, d)
+    return float(best)
+
+
+def plan_summary(plan: Plan) -> dict[str, float]:
+    """Plain numbers about a plan (for logs): steps, travel height, smallest clearances."""
+    if not plan.steps:
+        return {"steps": 0.0, "travel_z": plan.travel_z}
+    return {
+        "steps": float(len(plan.steps)),
+        "travel_z": plan.travel_z,
+        "min_pick_clearance": float(np.min([s.pick_clearance for s in plan.steps])),
+        "min_place_clearance": float(np.min([s.place_clearance for s in plan.steps])),
+    }
