@@ -10,6 +10,7 @@ Reports classification errors, world-xy position error of object centres and tim
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import sys
 import time
@@ -41,6 +42,7 @@ class SceneResult:
     confusions: list[str] = field(default_factory=list)
     render_s: float = 0.0
     perceive_s: float = 0.0
+    perceive_cpu_s: float = 0.0
 
 
 def evaluate(scene: str, seed: int, noisy: bool, spec=None) -> SceneResult:  # type: ignore[no-untyped-def]
@@ -59,10 +61,10 @@ def evaluate(scene: str, seed: int, noisy: bool, spec=None) -> SceneResult:  # t
         frame = render(w, spec, CameraNoise.typical() if noisy else None, noise_rng if noisy else None)
         t1 = time.perf_counter()
     params = DetectParams(classes=tuple(sorted(sspec.kinds)))
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     pieces = locate(detect(frame, params), spec)
-    t3 = time.perf_counter()
-    res.render_s, res.perceive_s = t1 - t0, t3 - t2
+    t3, c3 = time.perf_counter(), time.process_time()
+    res.render_s, res.perceive_s, res.perceive_cpu_s = t1 - t0, t3 - t2, c3 - c2
     true_xy = np.array([p.pos[:2] for p in truth])
     true_t = [ob.type for ob in sspec.objects]
     seen = [(p.xy, p.type) for p in pieces.pieces] + [(u.xy, None) for u in pieces.unknown]
@@ -92,7 +94,8 @@ def evaluate(scene: str, seed: int, noisy: bool, spec=None) -> SceneResult:  # t
 def run(scene: str, n: int, noisy: bool, first_seed: int) -> dict:
     """Aggregate `n` seeded scenes."""
     tot = SceneResult()
-    per_frame, renders = [], []
+    per_frame, per_frame_cpu, renders = [], [], []
+    evaluate(scene, first_seed, noisy)  # warm-up: loads the calibration and the per-camera ray tables once
     for s in range(first_seed, first_seed + n):
         r = evaluate(scene, s, noisy)
         tot.objects += r.objects
@@ -103,6 +106,7 @@ def run(scene: str, n: int, noisy: bool, first_seed: int) -> dict:
         tot.errors_m += r.errors_m
         tot.confusions += [f"seed {s}: {c}" for c in r.confusions]
         per_frame.append(r.perceive_s)
+        per_frame_cpu.append(r.perceive_cpu_s)
         renders.append(r.render_s)
     e = np.array(tot.errors_m) * 1000 if tot.errors_m else np.array([np.nan])
     return {
@@ -112,6 +116,7 @@ def run(scene: str, n: int, noisy: bool, first_seed: int) -> dict:
         "class_error_pct": 100.0 * (tot.objects - tot.found + tot.wrong_class + tot.unknown) / max(1, tot.objects),
         "median_mm": float(np.median(e)), "p95_mm": float(np.percentile(e, 95)), "max_mm": float(np.max(e)),
         "perceive_ms_median": 1000 * float(np.median(per_frame)), "perceive_ms_max": 1000 * float(np.max(per_frame)),
+        "perceive_cpu_ms_median": 1000 * float(np.median(per_frame_cpu)),
         "render_ms_median": 1000 * float(np.median(renders)), "confusions": tot.confusions,
     }
 
@@ -119,14 +124,15 @@ def run(scene: str, n: int, noisy: bool, first_seed: int) -> dict:
 def table(rows: list[dict]) -> str:
     """Markdown table of the aggregated rows."""
     head = ("| scene | noise | scenes | objects | missed | extra | wrong class | unknown | class errors % "
-            "| median mm | p95 mm | max mm | detect+locate ms (median / max) | render ms (median) |")
-    lines = [head, "|" + "---|" * 14]
+            "| median mm | p95 mm | max mm | detect+locate wall ms (median / max) | detect+locate CPU ms (median) "
+            "| render ms (median) |")
+    lines = [head, "|" + "---|" * 15]
     for r in rows:
         lines.append(
             f"| {r['scene']} | {r['noise']} | {r['scenes']} | {r['objects']} | {r['missed']} | {r['extra']} | "
             f"{r['wrong_class']} | {r['unknown']} | {r['class_error_pct']:.2f} | {r['median_mm']:.2f} | "
             f"{r['p95_mm']:.2f} | {r['max_mm']:.2f} | {r['perceive_ms_median']:.1f} / {r['perceive_ms_max']:.1f} | "
-            f"{r['render_ms_median']:.0f} |")
+            f"{r['perceive_cpu_ms_median']:.1f} | {r['render_ms_median']:.0f} |")
     return "\n".join(lines)
 
 
@@ -144,7 +150,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{scene:8s} noise {r['noise']:3s}: class errors {r['class_error_pct']:.2f} % "
                   f"({r['wrong_class']} wrong, {r['unknown']} unknown, {r['missed']} missed, {r['extra']} extra), "
                   f"xy error median {r['median_mm']:.2f} / max {r['max_mm']:.2f} mm, "
-                  f"detect+locate {r['perceive_ms_median']:.1f} ms, render {r['render_ms_median']:.0f} ms", flush=True)
+                  f"detect+locate {r['perceive_ms_median']:.1f} ms (CPU {r['perceive_cpu_ms_median']:.1f}), "
+                  f"render {r['render_ms_median']:.0f} ms", flush=True)
             for c in r["confusions"]:
                 print("   ", c)
     md = table(rows)
@@ -163,8 +170,9 @@ def main(argv: list[str] | None = None) -> int:
             f"Camera: overhead {spec.width}x{spec.height}, vertical fov {spec.fov_deg:.1f} deg, eye at "
             f"z = {spec.eye[2]} m. Noise on: depth sigma {noise.depth_sigma * 1000:.1f} mm, pose error "
             f"{noise.pose_pos_sigma * 1000:.1f} mm / {noise.pose_rot_sigma_deg} deg, light jitter "
-            f"{noise.light_jitter}, colour sigma {noise.rgb_sigma}. Machine: {platform.processor() or platform.machine()}"
-            f", Python {platform.python_version()}.",
+            f"{noise.light_jitter}, colour sigma {noise.rgb_sigma}. Machine: "
+            f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+            f"Python {platform.python_version()}.",
             "",
             "Class errors count missed, unknown and wrongly classified objects over all objects. Position error is "
             "the world-xy distance between the perceived and the true base centre of each found object.",

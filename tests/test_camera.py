@@ -41,11 +41,13 @@ def test_round_trip_known_points(spec: CameraSpec) -> None:
 
 
 def test_overhead_camera_covers_workspace() -> None:
-    """The workspace corners on the table, and 10 cm tall tops where pieces can stand, lie inside the image."""
+    """The table region x -0.03..0.8, |y| <= 0.8 and 10 cm tall tops wherever objects stand lie in the image."""
     spec = overhead_camera()
-    corners = np.array([[x, y, 0.0] for x in (0.1, 0.8) for y in (-0.8, 0.8)]
-                       + [[x, y, 0.1] for x in (0.12, 0.78) for y in (-0.77, 0.77)])
-    uv = project(corners, spec).uv
+    corners = [[x, y, 0.0] for x in (-0.03, 0.8) for y in (-0.8, 0.8)]
+    # objects stand 0.25..0.75 m from the base with x >= 0: their tops must be visible too
+    ang = np.linspace(-np.pi / 2, np.pi / 2, 61)
+    tops = [[r * np.cos(a), r * np.sin(a), 0.1] for r in (0.25, 0.75) for a in ang]
+    uv = project(np.array(corners + tops), spec).uv
     assert np.all(uv >= 0) and np.all(uv[:, 0] <= spec.width - 1) and np.all(uv[:, 1] <= spec.height - 1)
 
 

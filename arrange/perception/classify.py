@@ -129,7 +129,7 @@ def _allowed(cal: Calibration, classes: tuple[str, ...] | None) -> list[int]:
 
 
 def classify_many(features: np.ndarray, cal: Calibration, classes: tuple[str, ...] | None = None,
-                  min_confidence: float = 0.5, max_distance: float = MAX_DISTANCE) -> list[Classification]:
+                  min_confidence: float = 0.9, max_distance: float = MAX_DISTANCE) -> list[Classification]:
     """Nearest type by normalised distance for every row of an N x F feature matrix; confidence is the
     posterior of the best type among the allowed ones (equal priors, the calibrated Gaussians)."""
     f = np.atleast_2d(np.asarray(features, float))
@@ -158,6 +158,6 @@ def classify_many(features: np.ndarray, cal: Calibration, classes: tuple[str, ..
 
 
 def classify(features: np.ndarray, cal: Calibration, classes: tuple[str, ...] | None = None,
-             min_confidence: float = 0.5, max_distance: float = MAX_DISTANCE) -> Classification:
+             min_confidence: float = 0.9, max_distance: float = MAX_DISTANCE) -> Classification:
     """The class of one feature vector (see `classify_many`)."""
     return classify_many(np.asarray(features)[None, :], cal, classes, min_confidence, max_distance)[0]

@@ -29,18 +29,21 @@ class DetectParams:
 
     min_height: float = 0.018  # an object core rises this high above its support (board, walls: 1 cm)
     edge_height: float = 0.004  # lower pixels next to a core still belong to the object's footprint
-    footprint_reach: float = 0.012  # how far a footprint extends sideways beyond its core
+    footprint_reach: float = 0.012  # how far a footprint extends sideways beyond its core (image)
+    foot_reach: float = 0.007  # the same in the top view, where perspective no longer widens it
     occluder_z: float = 0.15  # anything above this world height is not an object (the arm)
-    background_size: float = 0.075  # opening window, wider than any object
+    background_size: float = 0.055  # opening window: wider than any object, narrower than a lone tray cell
     cell: float = 0.002  # top-view grid cell
     split_depth: float = 0.005  # watershed markers: top-view points at least this far inside the footprint
+    split_ratio: float = 0.75  # ... and at least this fraction of the deepest point within `split_window`
+    split_window: float = 0.04
     min_area: float = 2.0e-4  # smaller blobs are noise (m^2 of footprint)
     cap_depth: float = 0.006  # the top cap: points within this of the object's top
     base_band: float = 0.011  # points below this height belong to a piece's foot (chess bases are 8-9 mm)
     x_range: tuple[float, float] = (-0.2, 1.0)  # top-view grid extent (world x)
     y_range: tuple[float, float] = (-1.0, 1.0)
     classes: tuple[str, ...] | None = None  # restrict classification to these types (None: all calibrated)
-    min_confidence: float = 0.5
+    min_confidence: float = 0.9
     calibration: Calibration | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -135,8 +138,8 @@ def background_surface(hmap: np.ndarray, window_px: int, shrink: int = 4) -> np.
     return cv2.resize(opened, (w, h), interpolation=cv2.INTER_LINEAR)
 
 
-def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Object pixels, the support surface under every pixel, the occluder mask and the table mask."""
+def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Object pixels, the support surface under every pixel, the occluder, table and object-core masks."""
     px = _pixel_size(frame.spec)
     hmap = cv2.medianBlur(height_map(frame), 3)
     support = background_surface(hmap, int(round(p.background_size / px)))
@@ -147,7 +150,7 @@ def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, np.ndarray, n
     near_core = cv2.dilate(core.view(np.uint8), cv2.getStructuringElement(cv2.MORPH_RECT, (2 * reach + 1,) * 2))
     fg = (rel > p.edge_height) & (near_core > 0) & ~occ
     table = ~near_core.astype(bool) & ~occ & (np.abs(rel) < 0.002)
-    return fg, support, occ, table
+    return fg, support, occ, table, core
 
 
 def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
@@ -156,7 +159,7 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     cal = p.calibration if p.calibration is not None else load_calibration()
     spec = frame.spec
     h, w = spec.height, spec.width
-    fg, support, occ, table = foreground(frame, p)
+    fg, support, occ, table, core = foreground(frame, p)
     tb = frame.rgb[::4, ::4][table[::4, ::4]]
     table_b = float(np.median(tb.sum(axis=1, dtype=np.float32))) if tb.size else 1.0
 
@@ -169,13 +172,25 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     ix = np.floor((pts[:, 0] - p.x_range[0]) / p.cell).astype(np.int64)
     iy = np.floor((pts[:, 1] - p.y_range[0]) / p.cell).astype(np.int64)
     cx, cy = ix - ix.min() + 3, iy - iy.min() + 3
-    sub = np.zeros((int(cx.max()) + 4, int(cy.max()) + 4), np.uint8)
-    sub[cx, cy] = 1
-    sub = cv2.morphologyEx(sub, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
-    labels = _split(sub, p)
-    n_labels = int(labels.max()) + 1
-    cell_counts = np.bincount(labels.ravel(), minlength=n_labels)
-    lab = labels[cx, cy]
+    shape = (int(cx.max()) + 4, int(cy.max()) + 4)
+    # objects are the cores (points high above their support) in the top view, split where they touch;
+    # lower points (feet, sides) join the core they lie next to, so they never bridge two objects
+    is_core = core[vv, uu]
+    cores = np.zeros(shape, np.uint8)
+    cores[cx[is_core], cy[is_core]] = 1
+    cores = cv2.morphologyEx(cores, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    core_lab = _split(cores, p)
+    n_labels = int(core_lab.max()) + 1
+    if n_labels > 65535:
+        raise ValueError(f"too many blobs in the frame ({n_labels}); is the depth image valid?")
+    r = max(1, int(round(p.foot_reach / p.cell)))
+    grown = cv2.dilate(core_lab.astype(np.uint16), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2))
+    lab_grid = np.where(core_lab > 0, core_lab, grown.astype(core_lab.dtype))
+    lab = lab_grid[cx, cy]
+    seen = np.zeros(shape, np.uint8)
+    seen[cx, cy] = 1
+    seen = cv2.morphologyEx(seen, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    cell_counts = np.bincount(lab_grid[(seen > 0) | (cores > 0)], minlength=n_labels)
     # keep the points of components big enough to be objects, sorted by component, then by height
     area = cell_counts * (p.cell * p.cell)
     npts = np.bincount(lab, minlength=n_labels)
@@ -258,13 +273,18 @@ def _measure_all(frame, p, support, occ, table_b, ids, starts, ends, counts, den
 
 
 def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
-    """Label the top-view mask, splitting touching footprints by distance transform + watershed.
+    """Label the top-view mask, splitting touching footprints at the necks between distance-transform peaks.
 
-    Watershed ridge cells keep their old label and fall out later as too small.
+    Only components with more than one marker (cores deeper than `split_depth`) are split.
     """
     n, labels = cv2.connectedComponents(mask, connectivity=8)
     dist = cv2.distanceTransform(mask, cv2.DIST_L2, 3)
-    nm, markers = cv2.connectedComponents((dist > p.split_depth / p.cell).astype(np.uint8), connectivity=8)
+    # markers: cells near the top of their local distance peak (within a window about one object wide),
+    # so that two touching footprints get one marker each even when the neck between them is thick
+    win = max(3, int(round(p.split_window / p.cell)) | 1)
+    local_max = cv2.dilate(dist, cv2.getStructuringElement(cv2.MORPH_RECT, (win, win)))
+    peaks = (dist > p.split_depth / p.cell) & (dist >= p.split_ratio * local_max)
+    nm, markers = cv2.connectedComponents(peaks.astype(np.uint8), connectivity=8)
     if nm < 3:
         return labels
     inside = markers > 0
@@ -274,17 +294,18 @@ def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
     multi = np.nonzero(counts > 1)[0]
     if multi.size == 0:
         return labels
-    ws_markers = np.zeros(mask.shape, np.int32)
-    ws_markers[mask == 0] = 1
-    ws_markers[inside] = markers[inside] + 1
-    img = cv2.cvtColor(cv2.normalize(-dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8), cv2.COLOR_GRAY2BGR)
-    ws = cv2.watershed(img, ws_markers)
+    # every cell of a multi-marker component goes to its nearest marker (a Voronoi split along the neck)
+    _, near = cv2.distanceTransformWithLabels((~inside).astype(np.uint8), cv2.DIST_L2, 3,
+                                              labelType=cv2.DIST_LABEL_CCOMP)
+    to_marker = np.zeros(int(near.max()) + 1, np.int64)
+    to_marker[near[inside]] = markers[inside]
+    nearest = to_marker[near]
     out = labels.copy()
     nxt = n
     for c in multi:
         region = labels == c
         for m in np.nonzero(comp_of_marker == c)[0]:
             if m > 0:
-                out[region & (ws == m + 1)] = nxt
+                out[region & (nearest == m)] = nxt
                 nxt += 1
     return out

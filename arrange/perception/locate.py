@@ -172,9 +172,7 @@ def locate(detections: Detections, camera: CameraSpec, calibration: Calibration 
         c = correct_centre(raw, model, camera)
         xy = (float(c[0]), float(c[1]))
         if cls.label is None or det.partial:
-            reason = cls.reason or ("partly outside the image" if det.partial else "unclassified")
-            if det.partial and cls.label is not None:
-                reason = "partly outside the image"
+            reason = "partly outside the image" if det.partial else (cls.reason or "unclassified")
             unknown.append(UnknownObject(xy, det.support_z, det.height, det.pixel, reason, cls.best,
                                          cls.confidence, det.partial))
         else:

@@ -1,0 +1,247 @@
+"""Perception against ground truth on rendered scenes, final-state reading, unknown/partial objects, pure parts."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from dataclasses import replace
+from functools import lru_cache
+
+import chess
+import numpy as np
+import pytest
+
+from arrange.perception import DetectParams, PerceptionError, Pieces, detect, load_calibration, locate
+from arrange.perception.classify import Calibration, classify
+from arrange.perception.locate import Piece, fit_base_circle
+from arrange.perception.state import BoardGeometry, problem_from_pieces, read_board, read_slots
+from arrange.scenes import SCENES, object_poses, slot_contents
+from arrange.scenes.chess import board_fen_of
+from arrange.scenes.spec import SceneObject, SceneSpec
+from arrange.sim.camera import CameraNoise, render
+from arrange.sim.camera_model import overhead_camera
+from arrange.sim.world import World
+
+CAM = overhead_camera()
+
+
+def _params(spec: SceneSpec) -> DetectParams:
+    return DetectParams(classes=tuple(sorted(spec.kinds)))
+
+
+@lru_cache(maxsize=8)
+def _perceive(scene: str, seed: int, noisy: bool = False):  # type: ignore[no-untyped-def]
+    """Sample, build and render one scene; perceive it; return spec, true poses and pieces."""
+    sc = SCENES[scene]
+    cfg = sc.config(scatter_all=True) if scene == "chess" else sc.config()
+    spec = sc.sample(np.random.default_rng(seed), cfg)
+    with World() as w:
+        built = sc.build(w, spec)
+        truth = object_poses(w, built)
+        frame = render(w, CAM, CameraNoise.typical() if noisy else None, np.random.default_rng(seed + 100))
+    return spec, truth, locate(detect(frame, _params(spec)), CAM)
+
+
+def _match(pieces: Pieces, truth_xy: np.ndarray) -> tuple[list[int], np.ndarray]:
+    """For every true object the index of the nearest perceived piece and the distance."""
+    seen = np.array([p.xy for p in pieces.pieces])
+    d = np.linalg.norm(truth_xy[:, None, :] - seen[None, :, :], axis=2)
+    return list(np.argmin(d, axis=1)), np.min(d, axis=1)
+
+
+@pytest.mark.parametrize("scene,seed", [("chess", 11), ("packing", 12)])
+def test_every_object_found_with_right_class_and_position(scene: str, seed: int) -> None:
+    """Every object of a rendered scene is found once, classified right, and located within 1.5 mm."""
+    spec, truth, pieces = _perceive(scene, seed)
+    assert not pieces.unknown
+    assert len(pieces.pieces) == len(spec.objects)
+    idx, dist = _match(pieces, np.array([t.pos[:2] for t in truth]))
+    assert len(set(idx)) == len(idx)
+    assert [pieces.pieces[i].type for i in idx] == [ob.type for ob in spec.objects]
+    assert float(np.max(dist)) < 1.5e-3 and float(np.median(dist)) < 0.6e-3
+
+
+def test_chess_with_camera_noise() -> None:
+    """With depth noise, pose error and lighting change the classes stay right and errors stay below 4 mm."""
+    spec, truth, pieces = _perceive("chess", 13, noisy=True)
+    assert len(pieces.pieces) == 32 and not pieces.unknown
+    idx, dist = _match(pieces, np.array([t.pos[:2] for t in truth]))
+    assert [pieces.pieces[i].type for i in idx] == [ob.type for ob in spec.objects]
+    assert float(np.max(dist)) < 4e-3
+
+
+def test_conveyor_window_objects_are_found() -> None:
+    """On the belt, the objects of the section in the pick window are found with their classes."""
+    sc = SCENES["conveyor"]
+    spec = sc.sample(np.random.default_rng(3), sc.config())
+    with World() as w:
+        built = sc.build(w, spec)
+        truth = object_poses(w, built)
+        frame = render(w, CAM)
+    pieces = locate(detect(frame, _params(spec)), CAM)
+    x0, x1, y0, y1 = spec.extras["window"]
+    inwin = [k for k, t in enumerate(truth) if x0 <= t.pos[0] <= x1 and y0 <= t.pos[1] <= y1]
+    assert inwin
+    idx, dist = _match(pieces, np.array([truth[k].pos[:2] for k in inwin]))
+    assert [pieces.pieces[i].type for i in idx] == [spec.objects[k].type for k in inwin]
+    assert float(np.max(dist)) < 1.5e-3
+    pp = problem_from_pieces(spec, pieces, region=((x0, x1), (y0, y1)))
+    assert len(pp.problem.items) == len(inwin)
+
+
+def _set_up(spec: SceneSpec) -> SceneSpec:
+    """The spec with every object moved into a slot of its type (test set-up, not a demo)."""
+    free = {k: s for k, s in enumerate(spec.slots)}
+    objs = []
+    for ob in spec.objects:
+        k = next((k for k, s in free.items() if s.type == ob.type), None)
+        if k is None:
+            objs.append(ob)
+            continue
+        s = free.pop(k)
+        objs.append(SceneObject(ob.type, (s.pos[0], s.pos[1], s.pos[2]), ob.yaw, ob.section))
+    return replace(spec, objects=tuple(objs))
+
+
+def test_set_up_board_reads_as_its_fen() -> None:
+    """A board set up in the start position reads back, by perception, as the start FEN (and as ground truth)."""
+    sc = SCENES["chess"]
+    spec = _set_up(sc.sample(np.random.default_rng(5), sc.config()))
+    with World() as w:
+        built = sc.build(w, spec)
+        truth_fen = board_fen_of(spec, object_poses(w, built))
+        frame = render(w, CAM)
+    reading = read_board(locate(detect(frame, _params(spec)), CAM))
+    assert truth_fen == chess.STARTING_BOARD_FEN
+    assert reading.placement == truth_fen
+    assert not reading.off_board and not reading.conflicts and not reading.unknown
+
+
+def test_packed_tray_reads_as_its_slot_map() -> None:
+    """A packed tray reads back, by perception, as the same slot -> class map as the ground truth."""
+    sc = SCENES["packing"]
+    spec = _set_up(sc.sample(np.random.default_rng(6), sc.config()))
+    with World() as w:
+        built = sc.build(w, spec)
+        truth = {name: (spec.objects[k].type if k is not None else None) for name, k in slot_contents(w, built).items()}
+        frame = render(w, CAM)
+    reading = read_slots(locate(detect(frame, _params(spec)), CAM), spec.slots)
+    assert sum(v is not None for v in truth.values()) == len(spec.objects)
+    assert reading.contents == truth
+    assert not reading.outside and not reading.conflicts
+    with pytest.raises(PerceptionError, match="no object to move"):
+        problem_from_pieces(spec, locate(detect(frame, _params(spec)), CAM))
+
+
+def _custom_world_frame(objects: list[tuple[str, tuple[float, float, float], float]], extra=None):  # type: ignore[no-untyped-def]
+    """Render the table with the given (urdf, pos, yaw) objects; `extra(world)` may add more bodies."""
+    with World() as w:
+        w.add_table()
+        for urdf, pos, yaw in objects:
+            w.load_urdf(urdf, pos, (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)))
+        if extra is not None:
+            extra(w)
+        return render(w, CAM)
+
+
+def test_touching_objects_are_split() -> None:
+    """Two cylinders side by side and a pawn touching a rook are reported as four objects."""
+    cyl = "objects/green_cylinder.urdf"
+    objs = [(cyl, (0.40, 0.40, 0.0), 0.0), (cyl, (0.40, 0.4305, 0.0), 0.0),
+            ("chess/wp.urdf", (0.60, -0.40, 0.0), 0.0), ("chess/br.urdf", (0.60, -0.4305, 0.0), 0.0)]
+    pieces = locate(detect(_custom_world_frame(objs)), CAM)
+    assert sorted(p.type for p in pieces.pieces) == ["br", "green_cylinder", "green_cylinder", "wp"]
+    for _, pos, _ in objs:
+        assert min(math.hypot(p.xy[0] - pos[0], p.xy[1] - pos[1]) for p in pieces.pieces) < 3e-3
+
+
+def test_partly_outside_and_unknown_objects_are_reported() -> None:
+    """A piece cut by the image border and an unfamiliar box become UnknownObjects; planning then fails clearly."""
+    import pybullet as pb
+
+    def purple_box(w: World) -> None:
+        vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[0.03, 0.01, 0.05], rgbaColor=[0.6, 0.1, 0.8, 1],
+                                   physicsClientId=w.client)
+        pb.createMultiBody(0, -1, vis, basePosition=[0.55, 0.35, 0.05], physicsClientId=w.client)
+
+    edge_y = CAM.eye[1] + 0.5 * CAM.width / CAM.focal * CAM.eye[2]  # the image's left border on the table
+    objs = [("chess/wq.urdf", (0.40, edge_y - 0.005, 0.0), 0.0), ("chess/wk.urdf", (0.40, -0.40, 0.0), 0.0)]
+    pieces = locate(detect(_custom_world_frame(objs, purple_box)), CAM)
+    assert [p.type for p in pieces.pieces] == ["wk"]
+    reasons = sorted(u.reason for u in pieces.unknown)
+    assert len(reasons) == 2
+    assert any("partly outside" in r for r in reasons) and any("unlike every" in r for r in reasons)
+    with pytest.raises(PerceptionError, match="unknown object"):
+        pieces.require_known()
+
+
+def test_calibration_matches_default_camera_and_round_trips() -> None:
+    """The stored calibration was made with the default camera, covers every scene type and survives JSON."""
+    cal = load_calibration()
+    assert cal.camera["width"] == CAM.width and cal.camera["height"] == CAM.height
+    assert math.isclose(cal.camera["fov_deg"], CAM.fov_deg, rel_tol=1e-9)
+    kinds = set()
+    for name in SCENES:
+        kinds |= set(SCENES[name].sample(np.random.default_rng(0), SCENES[name].config()).kinds)
+    assert kinds <= set(cal.types)
+    again = Calibration.from_json(cal.to_json())
+    assert again.types == cal.types and np.allclose(again.mean, cal.mean, atol=1e-6)
+    assert again.centres == tuple(replace(c, radial=round(c.radial, 7), radius=round(c.radius, 6)) for c in cal.centres)
+
+
+def test_classify_marks_far_and_ambiguous_features_unknown() -> None:
+    """A feature vector between two types or far from all is not guessed into a class."""
+    cal = Calibration(types=("a", "b"), features=("x",), mean=np.array([[0.0], [1.0]]), std=np.array([[0.1], [0.1]]))
+    assert classify(np.array([0.02]), cal).label == "a"
+    mid = classify(np.array([0.5]), cal)
+    assert mid.label is None and "ambiguous" in mid.reason
+    far = classify(np.array([5.0]), cal)
+    assert far.label is None and "unlike" in far.reason and far.best == "b"
+
+
+def test_fit_base_circle_recovers_centre_from_half_rim() -> None:
+    """Points of half a ring (outer radius known) give back the ring's centre to 0.3 mm."""
+    rng = np.random.default_rng(1)
+    c = np.array([0.4, -0.3])
+    ang = rng.uniform(-math.pi / 2, math.pi / 2, 400)
+    rad = rng.uniform(0.012, 0.016, 400)
+    pts = c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)])
+    got = fit_base_circle(pts, 0.016, c + [0.003, -0.002])
+    assert np.linalg.norm(got - c) < 3e-4  # the outermost point per bin lies slightly inside the rim
+
+
+def _piece(t: str, xy: tuple[float, float], z: float = 0.01) -> Piece:
+    return Piece(t, xy, z, 0.05, 1.0, (0.0, 0.0))
+
+
+def test_read_board_from_pieces() -> None:
+    """Pieces on squares give the FEN placement; pieces beside the board and double squares are reported."""
+    g = BoardGeometry()
+    ps = Pieces((_piece("wk", (0.50, -0.175)), _piece("bq", (0.45, 0.175)), _piece("wp", (0.30, 0.30), 0.0),
+                 _piece("bp", (0.501, -0.176))))
+    r = read_board(ps, g)
+    b = chess.BaseBoard.empty()
+    b.set_piece_at(chess.E1, chess.Piece.from_symbol("K"))
+    b.set_piece_at(chess.D8, chess.Piece.from_symbol("q"))
+    assert r.placement == b.board_fen()
+    assert [p.type for p in r.off_board] == ["wp"] and len(r.conflicts) == 1
+
+
+def test_problem_from_pieces_errors_name_the_cause() -> None:
+    """Too many pieces of a type, or a type the scene lacks, stop planning with a clear message."""
+    sc = SCENES["chess"]
+    spec = sc.sample(np.random.default_rng(1), sc.config(target_fen="4k3/8/8/8/8/8/8/4K3"))
+    ok = problem_from_pieces(spec, Pieces((_piece("wk", (0.3, 0.4), 0.0), _piece("bk", (0.3, -0.4), 0.0))))
+    assert len(ok.problem.items) == 2 and len(ok.problem.placeholders) == 2
+    with pytest.raises(PerceptionError, match="1 free slot"):
+        problem_from_pieces(spec, Pieces((_piece("wk", (0.3, 0.4), 0.0), _piece("wk", (0.3, -0.4), 0.0))))
+    with pytest.raises(PerceptionError, match="'red_cube'"):
+        problem_from_pieces(spec, Pieces((_piece("red_cube", (0.3, 0.4), 0.0),)))
+
+
+def test_perception_does_not_load_the_simulator() -> None:
+    """Importing the perception package (and the camera model) does not import pybullet."""
+    code = ("import sys, arrange.perception, arrange.perception.state, arrange.sim.camera_model; "
+            "sys.exit(1 if 'pybullet' in sys.modules else 0)")
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
