@@ -69,7 +69,7 @@ def test_generation_is_deterministic_and_committed(tmp_path):
 
 
 def test_every_urdf_loads_without_warnings():
-    """Loading each URDF in a fresh process prints nothing besides PyBullet's banner."""
+    """Loading each URDF (with and without our flags) in a fresh process prints nothing but PyBullet's banner."""
     urdfs = sorted(str(p) for p in ASSETS.rglob("*.urdf"))
     assert len(urdfs) >= 12 + 4 + 1 + 5 + 1
     code = (
@@ -77,9 +77,10 @@ def test_every_urdf_loads_without_warnings():
         "c = pb.connect(pb.DIRECT)\n"
         f"flags = {LOAD_FLAGS}\n"
         "for f in sys.argv[1:]:\n"
-        "    b = pb.loadURDF(f, flags=flags, physicsClientId=c)\n"
-        "    assert b >= 0, f\n"
-        "    pb.stepSimulation(physicsClientId=c)\n"
+        "    for fl in (flags, 0):\n"
+        "        b = pb.loadURDF(f, flags=fl, physicsClientId=c)\n"
+        "        assert b >= 0, f\n"
+        "        pb.stepSimulation(physicsClientId=c)\n"
     )
     out = subprocess.run([sys.executable, "-c", code, *urdfs], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr

@@ -163,6 +163,19 @@ def test_small_fen_scatters_only_needed_pieces():
     assert len(full.objects) == 32 and len(full.slots) == 8
 
 
+def test_scatter_all_selects_the_needed_pieces():
+    """With all 32 scattered, `select_needed` keeps one piece per target square and the problem validates."""
+    spec = chess.sample(np.random.default_rng(2), chess.Config(target_fen=EIGHT, scatter_all=True))
+    xy = [o.pos[:2] for o in spec.objects]
+    types = [o.type for o in spec.objects]
+    with pytest.raises(P.ProblemError, match="placeholders"):
+        spec.problem(xy, types)
+    keep = chess.select_needed(spec, xy, types)
+    assert sorted(types[k] for k in keep) == sorted(s.type for s in spec.slots)
+    prob = spec.problem([xy[k] for k in keep], [types[k] for k in keep])
+    assert check(prob, greedy_tour(prob)).feasible
+
+
 def test_full_fen_is_accepted():
     """A full FEN (with side to move, castling, clocks) is accepted and reduced to its placement."""
     fen = "rnbqkbnr/pppp1ppp/8/4p3/4P3/8/PPPP1PPP/RNBQKBNR w KQkq e6 0 2"

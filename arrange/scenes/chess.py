@@ -163,6 +163,25 @@ def sample(rng: np.random.Generator, config: Config | None = None) -> SceneSpec:
     )
 
 
+def select_needed(spec: SceneSpec, item_xy: list[tuple[float, float]] | np.ndarray, item_types: list[str]) -> list[int]:
+    """With `scatter_all`, the items to move: per type as many as the target has squares, nearest first.
+
+    "Nearest" means nearest to the centroid of that type's target squares, a simple proxy (the
+    routing problem itself moves every item it is given). Returns item indices in input order.
+    """
+    keep: list[int] = []
+    for t in sorted(set(item_types)):
+        squares = [s.pos[:2] for s in spec.slots if s.type == t]
+        if not squares:
+            continue
+        cx = sum(p[0] for p in squares) / len(squares)
+        cy = sum(p[1] for p in squares) / len(squares)
+        idx = [k for k, u in enumerate(item_types) if u == t]
+        idx.sort(key=lambda k: (math.hypot(float(item_xy[k][0]) - cx, float(item_xy[k][1]) - cy), k))
+        keep += idx[: len(squares)]
+    return sorted(keep)
+
+
 def build(world: World, spec: SceneSpec) -> BuiltScene:
     """Load the table, the board and the pieces."""
     return build_spec(world, spec)
