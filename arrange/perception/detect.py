@@ -40,6 +40,7 @@ class DetectParams:
     min_area: float = 2.0e-4  # smaller blobs are noise (m^2 of footprint)
     cap_depth: float = 0.006  # the top cap: points within this of the object's top
     base_band: float = 0.011  # points below this height belong to a piece's foot (chess bases are 8-9 mm)
+    base_clearance: float = 0.16  # points this close to the arm's base axis (world origin) belong to the arm
     x_range: tuple[float, float] = (-0.2, 1.0)  # top-view grid extent (world x)
     y_range: tuple[float, float] = (-1.0, 1.0)
     classes: tuple[str, ...] | None = None  # restrict classification to these types (None: all calibrated)
@@ -119,10 +120,10 @@ def _pixel_size(spec: CameraSpec) -> float:
     return float(eye[2] / max(1e-6, -spec.pose()[2, 2])) / spec.focal
 
 
-def height_map(frame: Frame) -> np.ndarray:
-    """World z of every pixel (H x W float32)."""
+def height_map(frame: Frame, depth: np.ndarray | None = None) -> np.ndarray:
+    """World z of every pixel (H x W float32), from the frame's depth or the given (filtered) depth."""
     rz, _ = _rays(frame.spec)
-    return (np.float32(frame.pose[2, 3]) + frame.depth * rz).astype(np.float32)
+    return (np.float32(frame.pose[2, 3]) + (frame.depth if depth is None else depth) * rz).astype(np.float32)
 
 
 def background_surface(hmap: np.ndarray, window_px: int, shrink: int = 4) -> np.ndarray:
@@ -138,10 +139,12 @@ def background_surface(hmap: np.ndarray, window_px: int, shrink: int = 4) -> np.
     return cv2.resize(opened, (w, h), interpolation=cv2.INTER_LINEAR)
 
 
-def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Object pixels, the support surface under every pixel, the occluder, table and object-core masks."""
+def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, ...]:
+    """Object pixels, the support surface under every pixel, the occluder, table and object-core masks,
+    and the median-filtered depth that all measurements use."""
     px = _pixel_size(frame.spec)
-    hmap = cv2.medianBlur(height_map(frame), 3)
+    depth = cv2.medianBlur(np.ascontiguousarray(frame.depth, dtype=np.float32), 3)  # per-pixel noise, edges kept
+    hmap = height_map(frame, depth)
     support = background_surface(hmap, int(round(p.background_size / px)))
     rel = hmap - support
     occ = hmap > p.occluder_z
@@ -150,7 +153,7 @@ def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, np.ndarray, n
     near_core = cv2.dilate(core.view(np.uint8), cv2.getStructuringElement(cv2.MORPH_RECT, (2 * reach + 1,) * 2))
     fg = (rel > p.edge_height) & (near_core > 0) & ~occ
     table = ~near_core.astype(bool) & ~occ & (np.abs(rel) < 0.002)
-    return fg, support, occ, table, core
+    return fg, support, occ, table, core, depth
 
 
 def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
@@ -159,15 +162,20 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     cal = p.calibration if p.calibration is not None else load_calibration()
     spec = frame.spec
     h, w = spec.height, spec.width
-    fg, support, occ, table, core = foreground(frame, p)
+    fg, support, occ, table, core, depth = foreground(frame, p)
     tb = frame.rgb[::4, ::4][table[::4, ::4]]
     table_b = float(np.median(tb.sum(axis=1, dtype=np.float32))) if tb.size else 1.0
 
     vv, uu = np.nonzero(fg)
     if vv.size == 0:
         return Detections((), (w, h), table_b)
-    d = frame.depth[vv, uu].astype(np.float64)
+    d = depth[vv, uu].astype(np.float64)
     pts = backproject_arrays(uu.astype(np.float64), vv.astype(np.float64), d, frame.K, frame.pose)
+    off_arm = np.hypot(pts[:, 0], pts[:, 1]) > p.base_clearance
+    if not off_arm.all():
+        uu, vv, d, pts = uu[off_arm], vv[off_arm], d[off_arm], pts[off_arm]
+        if uu.size == 0:
+            return Detections((), (w, h), table_b)
     # top-view grid over the points' bounding box
     ix = np.floor((pts[:, 0] - p.x_range[0]) / p.cell).astype(np.int64)
     iy = np.floor((pts[:, 1] - p.y_range[0]) / p.cell).astype(np.int64)
@@ -176,9 +184,9 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     # objects are the cores (points high above their support) in the top view, split where they touch;
     # lower points (feet, sides) join the core they lie next to, so they never bridge two objects
     is_core = core[vv, uu]
-    cores = np.zeros(shape, np.uint8)
-    cores[cx[is_core], cy[is_core]] = 1
-    cores = cv2.morphologyEx(cores, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    cores0 = np.zeros(shape, np.uint8)
+    cores0[cx[is_core], cy[is_core]] = 1
+    cores = cv2.morphologyEx(cores0, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
     core_lab = _split(cores, p)
     n_labels = int(core_lab.max()) + 1
     if n_labels > 65535:
@@ -187,9 +195,9 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     grown = cv2.dilate(core_lab.astype(np.uint16), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2))
     lab_grid = np.where(core_lab > 0, core_lab, grown.astype(core_lab.dtype))
     lab = lab_grid[cx, cy]
-    seen = np.zeros(shape, np.uint8)
-    seen[cx, cy] = 1
-    seen = cv2.morphologyEx(seen, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    seen0 = np.zeros(shape, np.uint8)
+    seen0[cx, cy] = 1
+    seen = cv2.morphologyEx(seen0, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
     cell_counts = np.bincount(lab_grid[(seen > 0) | (cores > 0)], minlength=n_labels)
     # keep the points of components big enough to be objects, sorted by component, then by height
     area = cell_counts * (p.cell * p.cell)
@@ -222,7 +230,8 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
             cap_uv=np.column_stack([u[cap], v[cap]]).astype(np.float32), cap_depth=ds[cap].astype(np.float32),
             base_uv=np.column_stack([u[base], v[base]]).astype(np.float32), base_depth=ds[base].astype(np.float32),
             support_z=float(m["support"][k]), height=float(m["top"][k]), footprint_area=float(area[ids[k]]),
-            features=f, color=tuple(float(c) for c in m["color"][k]), classification=cls[k],
+            features=f, color=(float(m["color"][k, 0]), float(m["color"][k, 1]), float(m["color"][k, 2])),
+            classification=cls[k],
             partial=bool(m["partial"][k]), occluded=bool(m["occluded"][k]),
         ))
     items.sort(key=lambda t: (t.pixel[1], t.pixel[0]))
