@@ -76,9 +76,9 @@ def test_every_urdf_loads_without_warnings():
         "import sys, pybullet as pb\n"
         "c = pb.connect(pb.DIRECT)\n"
         f"flags = {LOAD_FLAGS}\n"
-        "for f in sys.argv[1:]:\n"
-        "    for fl in (flags, 0):\n"
-        "        b = pb.loadURDF(f, flags=fl, physicsClientId=c)\n"
+        "for k, f in enumerate(sys.argv[1:]):\n"
+        "    for j, fl in enumerate((flags, 0)):\n"
+        "        b = pb.loadURDF(f, (0.5 * k, 4.0 * j, 0.0), flags=fl, physicsClientId=c)  # apart: no contacts\n"
         "        assert b >= 0, f\n"
         "        pb.stepSimulation(physicsClientId=c)\n"
     )
