@@ -24,10 +24,10 @@ OUTCOMES: tuple[str, ...] = ("placed", "grasped", "reached", "dropped", "ik_fail
 class ExecuteParams:
     """Tunables of execution: speeds (m/s), grasp checks, retries and small offsets (m)."""
 
-    transit_speed: float = 0.8  # empty and carrying moves at travel height
-    approach_speed: float = 0.35  # descending to grip and lifting
-    place_speed: float = 0.25  # lowering onto the slot
-    retreat_speed: float = 0.5
+    transit_speed: float = 0.9  # empty and carrying moves at travel height
+    approach_speed: float = 0.5  # descending to grip and lifting
+    place_speed: float = 0.35  # lowering onto the slot
+    retreat_speed: float = 0.8
     place_gap: float = 0.002  # m, object base above the slot surface when released
     hold_fraction: float = 0.5  # held if the finger gap stays above this fraction of the expected width
     min_hold_gap: float = 0.004  # m, and above this absolute gap
@@ -121,7 +121,7 @@ def execute(world: World, arm: Arm, plan: Plan, params: ExecuteParams | None = N
     for st in plan.steps:
         logs.append(_run_step(world, arm, plan, st, prm))
     if go_home:
-        arm.move_line(plan.end, speed=prm.transit_speed, settle=False)
+        arm.move_line(plan.end, speed=prm.transit_speed, settle=False, arc=True)
     world.step(prm.final_settle_steps)
     return ExecutionLog(tuple(logs), world.steps - s0, world.sim_time - t0)
 
@@ -136,7 +136,7 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
     px, py, pz = st.pick
     qx, qy, qz = st.place
     grip_z = pz + st.grasp_z
-    travel = plan.travel_z
+    travel = st.travel_z if st.travel_z > 0 else plan.travel_z
     grip_gap = lift_gap = carry_gap = 0.0
 
     def log(outcome: Outcome, attempts: int, msg: str = "") -> StepLog:
@@ -145,7 +145,7 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
 
     # go above the object, opening the fingers on the way
     arm.set_fingers(st.open_width)
-    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, settle=False))
+    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
     if r.ik_failures:
         return log("ik_failure", 0, f"no IK above the pick point {st.pick[:2]}")
     held = False
@@ -175,10 +175,13 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         return log("reached", attempts, "the grasp did not hold after lifting")
 
     # carry over to the slot and check the object is still between the fingers
-    r = tally.add(arm.move_line((qx, qy, travel), st.place_yaw, speed=prm.transit_speed))
+    r = tally.add(arm.move_line((qx, qy, travel), st.place_yaw, speed=prm.transit_speed, arc=True))
     carry_gap = arm.finger_gap()
-    if r.ik_failures:
-        return log("ik_failure", attempts, f"no IK above the slot {st.slot or st.place[:2]}")
+    if r.ik_failures:  # put the object back where it was and report
+        tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))
+        arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+        tally.add(arm.move_line((px, py, travel), speed=prm.retreat_speed, settle=False))
+        return log("ik_failure", attempts, f"no IK on the way to the slot {st.slot or st.place[:2]}; put back")
     if not _held(carry_gap, st, prm):
         arm.grip(st.open_width)
         return log("dropped", attempts, "the finger gap closed while carrying")

@@ -77,6 +77,7 @@ class PickPlace:
     pick_clearance: float
     place_clearance: float
     slot: str = ""
+    travel_z: float = 0.0  # tool height for moving to this pick and carrying this object over the scene
 
     @property
     def yaw(self) -> float:
@@ -86,7 +87,7 @@ class PickPlace:
 
 @dataclass(frozen=True)
 class Plan:
-    """Pick-and-place steps in tour order, with the travel height and the rest points."""
+    """Pick-and-place steps in tour order, with the highest travel height and the rest points."""
 
     steps: tuple[PickPlace, ...]
     travel_z: float
@@ -166,6 +167,7 @@ def make_plan(
     grip_max = max(grasp_height(kinds[it.type], prm) for it in problem.items)
     surf = max([*zs, *(sl.pos[2] for sl in slots)])
     travel_z = surf + grip_max + tallest + prm.travel_margin
+    empty_z = surf + tallest + prm.travel_margin - FINGER_BOTTOM  # fingertips clear of every object
 
     # the scene as the plan sees it: where each object stands now (x, y, z_base, radius, height)
     standing: dict[tuple[str, int], tuple[float, float, float, float, float]] = {}
@@ -202,6 +204,7 @@ def make_plan(
             open_width=float(open_w), height=float(kd.height), pick_yaw=_wrap_half(pick_yaw),
             place_yaw=_wrap_half(place_yaw), pick_clearance=pick_cl, place_clearance=place_cl,
             slot=str(getattr(slot, "name", "")),
+            travel_z=float(max(empty_z, surf + gz + tallest + prm.travel_margin)),
         ))
         standing[("slot", mv.placeholder)] = (place[0], place[1], place[2], _radius(kd), kd.height)
     start = (float(problem.start[0]), float(problem.start[1]), max(prm.rest_z, travel_z))

@@ -33,7 +33,7 @@ class ArmParams:
     arm_force_scale: float = 1.0  # fraction of the URDF effort limits used by the arm motors
     position_gain: float = 0.3
     velocity_gain: float = 1.0
-    waypoint_spacing: float = 0.025  # m between IK solves along a line (joints interpolated between)
+    waypoint_spacing: float = 0.04  # m between IK solves along a line (joints interpolated between)
     waypoint_turn: float = 0.25  # rad of wrist turn between IK solves
     max_waypoints: int = 200
     turn_speed: float = 3.0  # rad/s mean wrist turn rate
@@ -218,20 +218,26 @@ class Chain:
     def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tip pose and the 6 x n geometric Jacobian (linear rows first) of the chain."""
         n = self.n_moving
-        frames = []
+        R = np.empty((n, 3, 3))
+        o = np.empty((n, 3))
         T = np.eye(4)
         for k in range(n):
             T = T @ self._pre[k]
-            frames.append(T)
+            R[k] = T[:3, :3]
+            o[k] = T[:3, 3]
             T = T @ self._motion(k, float(q[k]))
         T = T @ self._post
-        F = np.stack(frames)
-        axes = np.einsum("kij,kj->ki", F[:, :3, :3], self._axis_arr)
-        d = T[:3, 3] - F[:, :3, 3]
-        lin = np.cross(axes, d)
+        axes = np.einsum("kij,kj->ki", R, self._axis_arr)
+        d = T[:3, 3] - o
+        ax, ay, az = axes[:, 0], axes[:, 1], axes[:, 2]
         J = np.empty((6, n))
-        J[:3] = np.where(self._rev[:, None], lin, axes).T
-        J[3:] = np.where(self._rev[:, None], axes, 0.0).T
+        J[0] = ay * d[:, 2] - az * d[:, 1]
+        J[1] = az * d[:, 0] - ax * d[:, 2]
+        J[2] = ax * d[:, 1] - ay * d[:, 0]
+        J[3:] = axes.T
+        if not self._rev.all():
+            J[:3, ~self._rev] = axes[~self._rev].T
+            J[3:, ~self._rev] = 0.0
         return T, J
 
 
@@ -260,6 +266,34 @@ def _rot_error(R: np.ndarray, Rt: np.ndarray) -> np.ndarray:
     """Orientation error vector (world frame) from R to Rt, small-angle form."""
     E = Rt @ R.T
     return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+
+
+class Path3:
+    """A tool path from `a` to `b`: a straight line, or an arc around the base's z axis."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, arc: bool) -> None:
+        self.a, self.b = a, b
+        ra, rb = math.hypot(a[0], a[1]), math.hypot(b[0], b[1])
+        self.arc = bool(arc and ra > 1e-3 and rb > 1e-3)
+        if self.arc:
+            self.r0, self.r1 = ra, rb
+            self.t0 = math.atan2(a[1], a[0])
+            self.dt = _wrap(math.atan2(b[1], b[0]) - self.t0)
+
+    def at(self, s: float) -> np.ndarray:
+        """The point at path parameter s in [0, 1]."""
+        if not self.arc:
+            return self.a + s * (self.b - self.a)
+        r = self.r0 + s * (self.r1 - self.r0)
+        t = self.t0 + s * self.dt
+        return np.array([r * math.cos(t), r * math.sin(t), self.a[2] + s * (self.b[2] - self.a[2])])
+
+    def length(self, pieces: int = 16) -> float:
+        """The path length (the arc measured as a polyline)."""
+        if not self.arc:
+            return float(np.linalg.norm(self.b - self.a))
+        pts = np.array([self.at(k / pieces) for k in range(pieces + 1)])
+        return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
 
 
 # --- the arm ---------------------------------------------------------------------
@@ -422,7 +456,7 @@ class Arm:
             err = float(np.linalg.norm(e[:3])) + 0.05 * float(np.linalg.norm(e[3:]))
             if err < best_err:
                 best, best_err = q, err
-            if err < 2e-7:
+            if err < 1e-6:
                 break
             dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
             q = np.clip(q + dq, lo, hi)
@@ -450,18 +484,19 @@ class Arm:
 
     # --- motions -------------------------------------------------------------
     def plan_line(
-        self, pos: tuple[float, float, float], yaw: float | None = None
-    ) -> tuple[np.ndarray, np.ndarray, int, float]:
-        """IK along the straight tool line from the commanded pose to `pos`/`yaw`.
+        self, pos: tuple[float, float, float], yaw: float | None = None, arc: bool = False
+    ) -> tuple[np.ndarray, Path3, float, float, int, float]:
+        """IK along the tool path from the commanded pose to `pos`/`yaw`; nothing moves.
 
-        Returns the joint waypoints (uniform in path parameter), the path length, the number of
-        failed IK solves and the worst IK error; nothing moves.
+        The path is a straight line, or with `arc` an arc around the arm's base (radius, bearing
+        and height interpolated linearly), which keeps the tool out of the awkward region next
+        to the base. Returns the joint waypoints (uniform in the path parameter), the path, its
+        length, the final yaw, the number of failed IK solves and the worst IK error.
         """
         p = self.params
         yaw1 = self.yaw if yaw is None else self.equivalent_yaw(yaw, pos)
-        start = self.fk(self.q_cmd)[:3, 3]
-        goal = np.asarray(pos, dtype=float)
-        dist = float(np.linalg.norm(goal - start))
+        path = Path3(self.fk(self.q_cmd)[:3, 3], np.asarray(pos, dtype=float), arc)
+        dist = path.length()
         n = int(min(p.max_waypoints, max(1, math.ceil(max(dist / p.waypoint_spacing,
                                                                abs(yaw1 - self.yaw) / p.waypoint_turn)))))
         for _ in range(3):  # where the joints move fast for little tool motion, use more waypoints
@@ -469,7 +504,7 @@ class Arm:
             fails, max_err = 0, 0.0
             for k in range(1, n + 1):
                 s = k / n
-                wp = start + s * (goal - start)
+                wp = path.at(s)
                 r = self.ik((float(wp[0]), float(wp[1]), float(wp[2])), self.yaw + s * (yaw1 - self.yaw),
                             seed=qs[-1])
                 max_err = max(max_err, r.pos_error)
@@ -481,14 +516,14 @@ class Arm:
                 break
             n = int(min(p.max_waypoints, math.ceil(n * jump / p.max_joint_step * 1.2)))
         if jump > 2.5 * p.max_joint_step:
-            fails += 1  # a jump between IK branches: moving would sweep the tool off its line
-        return np.array(qs), np.array([dist, yaw1]), fails, max_err
+            fails += 1  # a jump between IK branches: moving would sweep the tool off its path
+        return np.array(qs), path, dist, yaw1, fails, max_err
 
     def move_line(
         self, pos: tuple[float, float, float], yaw: float | None = None, speed: float = 0.5,
-        settle: bool = True,
+        settle: bool = True, arc: bool = False,
     ) -> MoveResult:
-        """Move the tool along a straight line to `pos` (turning to closing angle `yaw`).
+        """Move the tool to `pos` (turning to closing angle `yaw`) along a line or an arc (see `plan_line`).
 
         `speed` is the mean tool speed in m/s along a smooth (cosine) profile; the joint targets
         are interpolated between IK waypoints every physics step. Waypoints, motion steps and the
@@ -498,10 +533,9 @@ class Arm:
             raise ValueError(f"speed: expected a positive speed in m/s, got {speed!r}")
         p, w = self.params, self.world
         goal = np.asarray(pos, dtype=float)
-        qs, info, fails, max_err = self.plan_line(pos, yaw)
-        dist, yaw1 = float(info[0]), float(info[1])
+        qs, path, dist, yaw1, fails, max_err = self.plan_line(pos, yaw, arc)
         if fails:
-            err = float(np.linalg.norm(np.asarray(self.tool_pose().pos) - goal))
+            err = float(np.linalg.norm(self.tool_pos() - goal))
             return MoveResult(False, 0, err, fails, max_err)
         dt = w.config.time_step
         joint_travel = float(np.abs(np.diff(qs, axis=0)).sum(axis=0).max())
@@ -510,7 +544,6 @@ class Arm:
         m = len(qs) - 1
         steps = 0
         dev = 0.0
-        start = self.fk(qs[0])[:3, 3]
         for k in range(1, n_steps + 1):
             t = k / n_steps
             s = 0.5 - 0.5 * math.cos(math.pi * t)
@@ -524,7 +557,7 @@ class Arm:
             w.step(1)
             steps += 1
             if k % p.check_every == 0:
-                dev = max(dev, float(np.linalg.norm(self.tool_pos() - (start + s * (goal - start)))))
+                dev = max(dev, float(np.linalg.norm(self.tool_pos() - path.at(s))))
         self.q_cmd = qs[-1]
         self.yaw = yaw1
         self._command_arm(self.q_cmd)
