@@ -175,7 +175,18 @@ def main(argv: list[str] | None = None) -> int:
             f"Python {platform.python_version()}.",
             "",
             "Class errors count missed, unknown and wrongly classified objects over all objects. Position error is "
-            "the world-xy distance between the perceived and the true base centre of each found object.",
+            "the world-xy distance between the perceived and the true base centre of each found object. "
+            "Detect+locate time is wall time per frame (the machine is shared, so it varies with load) and the "
+            "process CPU time for the same work; rendering (TinyRenderer) is timed separately.",
+            "",
+            "Method: median-filtered metric depth -> world height map; the background (table, board, tray floor, "
+            "belt) is the grey opening of the height map with a 5.5 cm window; pixels more than 1.8 cm above it are "
+            "object cores, lower ones within reach form feet; all are back-projected and binned into a 2 mm "
+            "top-view grid where cores are labelled and touching ones split at the neck between distance peaks; "
+            "per object: height percentiles, footprint and top-cap radius, colour relative to the table; class = "
+            "nearest calibrated Gaussian (`python -m arrange.perception.calibrate`), unknown below 0.9 posterior or "
+            "far from all; centre = top-cap centroid or a fixed-radius circle fit to the foot rim (per shape, as "
+            "calibrated), less a calibrated radial perspective bias.",
             "",
             md,
             "",

@@ -90,6 +90,32 @@ def test_conveyor_window_objects_are_found() -> None:
     assert len(pp.problem.items) == len(inwin)
 
 
+def test_packing_with_camera_noise() -> None:
+    """With camera noise (including a lighting change) every packing object keeps its colour class."""
+    spec, truth, pieces = _perceive("packing", 14, noisy=True)
+    assert not pieces.unknown and len(pieces.pieces) == len(spec.objects)
+    idx, dist = _match(pieces, np.array([t.pos[:2] for t in truth]))
+    assert [pieces.pieces[i].type for i in idx] == [ob.type for ob in spec.objects]
+    assert float(np.max(dist)) < 4e-3
+
+
+def test_arm_is_not_reported_as_an_object() -> None:
+    """With the Panda in its home pose in view, its base and links are neither pieces nor unknown objects."""
+    from arrange.sim.arm import HOME_Q, Arm
+
+    sc = SCENES["chess"]
+    spec = sc.sample(np.random.default_rng(2), sc.config(scatter_all=True))
+    with World() as w:
+        built = sc.build(w, spec)
+        Arm(w).reset(HOME_Q, 0.04)
+        truth = object_poses(w, built)
+        frame = render(w, CAM)
+    pieces = locate(detect(frame, _params(spec)), CAM)
+    assert not pieces.unknown and len(pieces.pieces) == 32
+    idx, dist = _match(pieces, np.array([t.pos[:2] for t in truth]))
+    assert [pieces.pieces[i].type for i in idx] == [ob.type for ob in spec.objects]
+
+
 def _set_up(spec: SceneSpec) -> SceneSpec:
     """The spec with every object moved into a slot of its type (test set-up, not a demo)."""
     free = {k: s for k, s in enumerate(spec.slots)}

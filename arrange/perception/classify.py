@@ -19,7 +19,7 @@ CALIBRATION_FILE = Path(__file__).with_name("calibration.json")
 CALIBRATION_FORMAT = "arrange-perception-calibration/1"
 # per-feature floors of the spread, so that one very repeatable feature does not dominate
 STD_FLOOR = {"top": 0.0012, "h90": 0.0015, "h50": 0.002, "radius": 0.0015, "cap_radius": 0.0015,
-             "bright": 0.06, "chroma_r": 0.015, "chroma_g": 0.015}
+             "cap_elong": 0.05, "bright": 0.06, "chroma_r": 0.015, "chroma_g": 0.015}
 MAX_DISTANCE = 6.0  # normalised distance (root of the squared z-sum) beyond which a blob is unknown
 
 

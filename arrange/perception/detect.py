@@ -20,7 +20,7 @@ import numpy as np
 from arrange.perception.classify import Calibration, Classification, classify_many, load_calibration
 from arrange.sim.camera_model import CameraSpec, Frame, backproject_arrays, project
 
-FEATURES = ("top", "h90", "h50", "radius", "cap_radius", "bright", "chroma_r", "chroma_g")
+FEATURES = ("top", "h90", "h50", "radius", "cap_radius", "cap_elong", "bright", "chroma_r", "chroma_g")
 
 
 @dataclass(frozen=True)
@@ -269,7 +269,9 @@ def _measure_all(frame, p, support, occ, table_b, ids, starts, ends, counts, den
     nu = np.maximum(np.bincount(dense[upper], minlength=n), 1)
     col = np.column_stack([np.bincount(dense[upper], weights=rgb[:, c], minlength=n) for c in range(3)]) / nu[:, None]
     ssum = col.sum(axis=1) + 1e-6
-    feats = np.column_stack([top, h90, h50, radius, cap_radius, ssum / table_b, col[:, 0] / ssum, col[:, 1] / ssum])
+    elong = _elongation(pts[cap, :2], dense[cap], n)  # the knight's head top is long, other tops round
+    feats = np.column_stack([top, h90, h50, radius, cap_radius, elong, ssum / table_b, col[:, 0] / ssum,
+                             col[:, 1] / ssum])
     umin, umax = np.minimum.reduceat(uu, starts), np.maximum.reduceat(uu, starts)
     vmin, vmax = np.minimum.reduceat(vv, starts), np.maximum.reduceat(vv, starts)
     partial = (umin <= 0) | (vmin <= 0) | (umax >= w - 1) | (vmax >= h - 1)
@@ -279,6 +281,21 @@ def _measure_all(frame, p, support, occ, table_b, ids, starts, ends, counts, den
     pixel = np.column_stack([np.bincount(dense, weights=uu, minlength=n), np.bincount(dense, weights=vv, minlength=n)])
     return {"features": feats, "top": top, "support": sz, "cap": cap, "base": base, "color": col / 255.0,
             "partial": partial, "occluded": occluded, "pixel": pixel / counts[:, None]}
+
+
+def _elongation(xy: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
+    """Per group, sqrt of the ratio of the principal variances of the points' xy (1 for a round top view)."""
+    cnt = np.maximum(np.bincount(group, minlength=n), 1)
+    mx = np.bincount(group, weights=xy[:, 0], minlength=n) / cnt
+    my = np.bincount(group, weights=xy[:, 1], minlength=n) / cnt
+    dx, dy = xy[:, 0] - mx[group], xy[:, 1] - my[group]
+    sxx = np.bincount(group, weights=dx * dx, minlength=n) / cnt
+    syy = np.bincount(group, weights=dy * dy, minlength=n) / cnt
+    sxy = np.bincount(group, weights=dx * dy, minlength=n) / cnt
+    tr, det = sxx + syy, sxx * syy - sxy * sxy
+    disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
+    lo, hi = tr / 2 - disc, tr / 2 + disc
+    return np.sqrt(hi / np.maximum(lo, 1e-12))
 
 
 def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
