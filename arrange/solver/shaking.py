@@ -58,7 +58,9 @@ def _orders(groups: list[np.ndarray]) -> Iterator[np.ndarray]:
         yield np.fromiter(itertools.chain.from_iterable(parts), dtype=np.int64)
 
 
-def shaking_tour(problem: Problem, max_orders: int = 2_000_000, prune: bool = False) -> tuple[Tour, float, dict[str, float]]:
+def shaking_tour(
+    problem: Problem, max_orders: int = 2_000_000, prune: bool = False
+) -> tuple[Tour, float, dict[str, float]]:
     """The optimal tour by enumerating section-respecting orders; refuses more than `max_orders` orders."""
     count = order_count(problem)
     if count > max_orders:

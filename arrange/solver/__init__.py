@@ -1,0 +1,67 @@
+"""Solvers of the joint assignment-routing problem, all behind `solve(problem, params) -> Solution`."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from arrange.problem import Problem
+from arrange.solver.check import TourCheck, check, tour_cost
+from arrange.solver.types import METHODS, Move, Solution, SolveParams, SolverError, Status, Tour, as_tour
+
+__all__ = [
+    "METHODS", "Move", "Solution", "SolveParams", "SolverError", "Status", "Tour", "TourCheck",
+    "as_tour", "check", "solve", "tour_cost",
+]
+
+
+def _finish(problem: Problem, tour: Tour | None, status: Status, bound: float, t0: float, method: str,
+            message: str = "", stats: dict[str, float] | None = None) -> Solution:
+    """A `Solution` whose cost comes from the independent checker."""
+    seconds = time.perf_counter() - t0
+    if tour is None:
+        return Solution(status, (), math.inf, bound, seconds, method, message, stats or {})
+    verdict = check(problem, tour)
+    if not verdict.feasible:
+        return Solution("error", tour, math.inf, bound, seconds, method,
+                        "solver returned an infeasible tour: " + "; ".join(verdict.errors), stats or {})
+    if status == "optimal":
+        bound = verdict.cost
+    return Solution(status, tour, verdict.cost, bound, seconds, method, message, stats or {})
+
+
+def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
+    """Solve with `params.method`: mip | pulp | shaking | greedy | bruteforce | heuristic."""
+    params = params or SolveParams()
+    t0 = time.perf_counter()
+    method = params.method
+    if method == "greedy":
+        from arrange.solver.greedy import greedy_tour
+
+        return _finish(problem, greedy_tour(problem), "feasible", -math.inf, t0, method, "heuristic: no bound")
+    if method == "bruteforce":
+        from arrange.solver.bruteforce import bruteforce_tour
+
+        tour, _ = bruteforce_tour(problem)
+        return _finish(problem, tour, "optimal", -math.inf, t0, method)
+    if method == "shaking":
+        from arrange.solver.shaking import shaking_tour
+
+        tour, _, stats = shaking_tour(problem, params.max_orders, params.prune)
+        return _finish(problem, tour, "optimal", -math.inf, t0, method, stats=stats)
+    if method in ("mip", "pulp"):
+        from arrange.solver.greedy import greedy_tour
+
+        deadline = None if params.time_limit is None else t0 + params.time_limit
+        start = greedy_tour(problem) if params.warm_start else None
+        if method == "mip":
+            from arrange.solver.mip import solve_arc_model
+        else:
+            from arrange.solver.pulp_backend import solve_arc_model  # type: ignore[assignment]
+        res = solve_arc_model(problem, params, start, deadline)
+        if res.tour is None:
+            status: Status = "infeasible" if "infeasible" in res.message else "error"
+            return _finish(problem, None, status, res.bound, t0, method, res.message, res.stats)
+        return _finish(problem, res.tour, "optimal" if res.proven else "feasible", res.bound, t0, method,
+                       res.message, res.stats)
+    raise SolverError(f"method {method!r} is not available")

@@ -1,0 +1,169 @@
+"""Exact solve of the arc model with HiGHS (highspy): LP cut rounds, then MIP solves with subtour cuts.
+
+highspy has no working lazy-constraint callback, so the loop is: solve the LP relaxation and add
+violated subtour cuts (support components, then exact min cuts) until none is left; switch to
+integers and solve; whenever the integer answer holds subtours, add their cuts and solve again,
+restarting from the best tour known. Every answer's cost is recomputed by `check` and compared
+with the bound HiGHS reports.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import highspy
+import numpy as np
+
+from arrange.problem import Problem
+from arrange.solver.check import check
+from arrange.solver.model import ArcModel, Rows, make_rows
+from arrange.solver.types import SolveParams, Tour
+
+MS = highspy.HighsModelStatus
+TOL = 1e-9
+
+
+@dataclass
+class CutLoopResult:
+    """What the solve loop produced; turned into a `Solution` by `arrange.solver.solve`."""
+
+    tour: Tour | None
+    cost: float
+    bound: float
+    proven: bool
+    message: str = ""
+    stats: dict[str, float] = field(default_factory=dict)
+
+
+def _options(h: highspy.Highs, params: SolveParams) -> None:
+    h.setOptionValue("output_flag", bool(params.verbose))
+    h.setOptionValue("threads", int(params.threads))
+    h.setOptionValue("random_seed", int(params.seed))
+    h.setOptionValue("mip_rel_gap", float(params.rel_gap))
+    h.setOptionValue("mip_abs_gap", 0.0 if params.rel_gap == 0.0 else 1e-6)
+    # presolve costs more than it saves once the cut rounds have tightened the model, and with a
+    # starting solution it once produced a wrong "optimal" answer
+    h.setOptionValue("presolve", "off")
+
+
+def _add_rows(h: highspy.Highs, rows: Rows) -> None:
+    if rows.count == 0:
+        return
+    h.addRows(rows.count, rows.lower, rows.upper, len(rows.index), rows.starts, rows.index, rows.value)
+
+
+def solve_arc_model(
+    problem: Problem,
+    params: SolveParams,
+    incumbent: Tour | None,
+    deadline: float | None,
+    max_lp_rounds: int = 50,
+    max_mip_rounds: int = 200,
+) -> CutLoopResult:
+    """Solve to proven optimality (or until `deadline`, a `time.perf_counter()` value)."""
+    model = ArcModel(problem)
+    h = highspy.Highs()
+    _options(h, params)
+    inf = highspy.kHighsInf
+    na = model.n_arcs
+    h.addCols(na, model.cost, np.zeros(na), np.ones(na), 0, np.zeros(na, dtype=np.int32),
+              np.zeros(0, dtype=np.int32), np.zeros(0))
+    _add_rows(h, model.rows)
+
+    best_tour = incumbent
+    best_cost = check(problem, incumbent).cost if incumbent is not None else math.inf
+    bound = -math.inf
+    stats = {"arcs": float(na), "cuts": 0.0, "lp_rounds": 0.0, "mip_solves": 0.0, "mip_nodes": 0.0}
+
+    def remaining() -> float | None:
+        return None if deadline is None else deadline - time.perf_counter()
+
+    def add_cuts(sets: list[np.ndarray]) -> None:
+        rows = make_rows([model.cut_row(s) for s in sets])
+        rows = Rows(rows.lower, np.full(rows.count, inf), rows.starts, rows.index, rows.value)
+        _add_rows(h, rows)
+        stats["cuts"] += len(sets)
+
+    # LP rounds: tighten the relaxation before branching
+    for _ in range(max_lp_rounds):
+        left = remaining()
+        if left is not None and left <= 0:
+            break
+        if left is not None:
+            h.setOptionValue("time_limit", max(left, 1e-3))
+        h.run()
+        if h.getModelStatus() != MS.kOptimal:
+            break
+        stats["lp_rounds"] += 1
+        x = np.asarray(h.getSolution().col_value)
+        bound = max(bound, h.getInfo().objective_function_value)
+        sets = model.separate_fractional(x)
+        if not sets:
+            break
+        add_cuts(sets)
+
+    h.changeColsIntegrality(na, np.arange(na, dtype=np.int32), np.full(na, highspy.HighsVarType.kInteger))
+    message = ""
+    proven = False
+    for _ in range(max_mip_rounds):
+        left = remaining()
+        if left is not None and left <= 0:
+            message = "time limit reached"
+            break
+        if left is not None:
+            h.setOptionValue("time_limit", max(left, 1e-3))
+        if best_tour is not None:
+            h.setSolution(highspy.HighsSolution())  # clear an earlier start
+            sol = highspy.HighsSolution()
+            sol.col_value = model.tour_to_x(best_tour).tolist()
+            sol.value_valid = True
+            h.setSolution(sol)
+        h.run()
+        stats["mip_solves"] += 1
+        status = h.getModelStatus()
+        info = h.getInfo()
+        stats["mip_nodes"] += float(info.mip_node_count)
+        if status == MS.kInfeasible:
+            message = "the model is infeasible"
+            break
+        run_bound = float(info.mip_dual_bound) if math.isfinite(info.mip_dual_bound) else -math.inf
+        have_x = info.primal_solution_status == 2  # kSolutionStatusFeasible
+        tour = None
+        if have_x:
+            x = np.asarray(h.getSolution().col_value)
+            tour = model.x_to_tour(x)
+            if tour is None:
+                sets = model.components(x)
+                if sets:
+                    add_cuts(sets)
+            else:
+                cost = check(problem, tour).cost
+                if cost < best_cost - TOL:
+                    best_tour, best_cost = tour, cost
+        if status == MS.kOptimal and tour is not None:
+            if best_cost < run_bound - 1e-7 * max(1.0, abs(run_bound)):
+                # a tour cheaper than the model's own bound: distrust this run and solve again without a start
+                best_tour = None
+                continue
+            bound = max(bound, run_bound)
+            proven = best_cost - bound <= max(1e-9, params.rel_gap * best_cost) + 1e-9 * max(1.0, best_cost)
+            if not proven:
+                message = "stopped at the requested relative gap"
+            break
+        if status == MS.kOptimal:
+            # optimum of the relaxation has subtours: its value is a valid bound
+            bound = max(bound, run_bound)
+            continue
+        if status in (MS.kTimeLimit, MS.kInterrupt):
+            bound = max(bound, run_bound)
+            message = "time limit reached"
+            break
+        message = f"HiGHS stopped with status {h.modelStatusToString(status)}"
+        break
+    else:
+        message = f"no single tour after {max_mip_rounds} cut rounds"
+    if best_tour is not None:
+        bound = min(bound, best_cost)
+    return CutLoopResult(best_tour, best_cost, bound, proven, message, stats)

@@ -1,0 +1,295 @@
+"""The directed arc model of the joint assignment-routing problem, independent of any MIP library.
+
+Nodes: every item, one copy of every placeholder per section rank that has an item of its type,
+a start and an end node. Arcs: start -> item (first section), carry item -> placeholder copy of
+the item's section (same type only), empty placeholder copy (section r) -> item of section r or
+r + 1, placeholder copy (last section) -> end. Rows: out(start) = 1, in(end) = 1, in = out = 1 at
+every item, in = out at every copy, the copies of one placeholder take at most one item, exactly one
+empty arc from each section to the next, no two-cycles item -> placeholder -> same item. Subtours
+are removed by cuts x(in(S)) >= 1 for node sets S holding an item but neither start nor end.
+
+Carry and empty moves are separate directed arcs, so an item may be picked right after an item
+of the same type was placed (the undirected multi-type model of the paper forbids that).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import connected_components
+
+from arrange.problem import Problem
+from arrange.solver.types import Move, Tour
+
+KIND_START, KIND_CARRY, KIND_EMPTY, KIND_END = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Sparse rows lo <= A x <= hi in CSR form."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    starts: np.ndarray
+    index: np.ndarray
+    value: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return len(self.lower)
+
+
+def make_rows(rows: list[tuple[list[int], list[float], float, float]]) -> Rows:
+    """Pack (indices, values, lower, upper) rows into CSR arrays."""
+    starts = np.zeros(len(rows), dtype=np.int32)
+    idx: list[int] = []
+    val: list[float] = []
+    lo = np.empty(len(rows))
+    hi = np.empty(len(rows))
+    for k, (ix, vx, a, b) in enumerate(rows):
+        starts[k] = len(idx)
+        idx.extend(ix)
+        val.extend(vx)
+        lo[k], hi[k] = a, b
+    return Rows(lo, hi, starts, np.asarray(idx, dtype=np.int32), np.asarray(val, dtype=float))
+
+
+class ArcModel:
+    """Arcs, costs and base rows of one problem; maps between arc solutions and tours."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        n = problem.n_items
+        rank = problem.item_section_rank
+        n_ranks = int(rank.max()) + 1
+        self.n_ranks = n_ranks
+        compat = problem.compatible
+        # placeholder copies (p, r) where some item of rank r fits p
+        copy_of: dict[tuple[int, int], int] = {}
+        copies: list[tuple[int, int]] = []
+        for r in range(n_ranks):
+            fits = compat[rank == r].any(axis=0)
+            for q in np.flatnonzero(fits).tolist():
+                copy_of[(q, r)] = len(copies)
+                copies.append((q, r))
+        self.copies = copies
+        self.copy_of = copy_of
+        # node ids: items 0..n-1, copies n..n+c-1, start, end
+        self.n_nodes = n + len(copies) + 2
+        self.start_node = n + len(copies)
+        self.end_node = self.start_node + 1
+
+        tail: list[int] = []
+        head: list[int] = []
+        kind: list[int] = []
+        cost: list[float] = []
+        dsi, dip, dpe = problem.d_start_item, problem.d_item_place, problem.d_place_end
+        pxy, ixy = problem.place_xy, problem.item_xy
+        for i0 in np.flatnonzero(rank == 0).tolist():
+            tail.append(self.start_node)
+            head.append(i0)
+            kind.append(KIND_START)
+            cost.append(float(dsi[i0]))
+        for i in range(n):
+            for p0 in np.flatnonzero(compat[i]).tolist():
+                tail.append(i)
+                head.append(n + copy_of[(p0, int(rank[i]))])
+                kind.append(KIND_CARRY)
+                cost.append(float(dip[i, p0]))
+        for c, (p, r) in enumerate(copies):
+            targets = np.flatnonzero((rank == r) | (rank == r + 1))
+            d = np.sqrt(((ixy[targets] - pxy[p]) ** 2).sum(axis=1))
+            for j, dj in zip(targets.tolist(), d.tolist(), strict=True):
+                tail.append(n + c)
+                head.append(j)
+                kind.append(KIND_EMPTY)
+                cost.append(float(dj))
+            if r == n_ranks - 1:
+                tail.append(n + c)
+                head.append(self.end_node)
+                kind.append(KIND_END)
+                cost.append(float(dpe[p]))
+        self.tail = np.asarray(tail, dtype=np.int64)
+        self.head = np.asarray(head, dtype=np.int64)
+        self.kind = np.asarray(kind, dtype=np.int8)
+        self.cost = np.asarray(cost, dtype=float)
+        self.n_arcs = len(cost)
+        self.arc_index = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(self.tail, self.head, strict=True))}
+        self.rows = self._base_rows()
+
+    # --- rows --------------------------------------------------------------
+    def _base_rows(self) -> Rows:
+        n = self.problem.n_items
+        out_arcs: list[list[int]] = [[] for _ in range(self.n_nodes)]
+        in_arcs: list[list[int]] = [[] for _ in range(self.n_nodes)]
+        for k in range(self.n_arcs):
+            out_arcs[self.tail[k]].append(k)
+            in_arcs[self.head[k]].append(k)
+        rows: list[tuple[list[int], list[float], float, float]] = []
+        rows.append((out_arcs[self.start_node], [1.0] * len(out_arcs[self.start_node]), 1.0, 1.0))
+        rows.append((in_arcs[self.end_node], [1.0] * len(in_arcs[self.end_node]), 1.0, 1.0))
+        for i in range(n):
+            rows.append((in_arcs[i], [1.0] * len(in_arcs[i]), 1.0, 1.0))
+            rows.append((out_arcs[i], [1.0] * len(out_arcs[i]), 1.0, 1.0))
+        for c in range(len(self.copies)):
+            v = n + c
+            rows.append((in_arcs[v] + out_arcs[v], [1.0] * len(in_arcs[v]) + [-1.0] * len(out_arcs[v]), 0.0, 0.0))
+        by_place: dict[int, list[int]] = {}
+        for c, (p, _) in enumerate(self.copies):
+            by_place.setdefault(p, []).extend(in_arcs[n + c])
+        for p in sorted(by_place):
+            if len(by_place[p]) > 1:
+                rows.append((by_place[p], [1.0] * len(by_place[p]), 0.0, 1.0))
+        rank = self.problem.item_section_rank
+        for r in range(self.n_ranks - 1):
+            step = [k for k in range(self.n_arcs) if self.kind[k] == KIND_EMPTY
+                    and self.copies[self.tail[k] - n][1] == r and rank[self.head[k]] == r + 1]
+            rows.append((step, [1.0] * len(step), 1.0, 1.0))
+        # two-cycles: carry i -> copy, empty copy -> i
+        for k in range(self.n_arcs):
+            if self.kind[k] == KIND_CARRY:
+                back = self.arc_index.get((int(self.head[k]), int(self.tail[k])))
+                if back is not None:
+                    rows.append(([k, back], [1.0, 1.0], 0.0, 1.0))
+        return make_rows(rows)
+
+    def cut_row(self, node_set: np.ndarray) -> tuple[list[int], list[float], float, float]:
+        """The subtour cut x(in(S)) >= 1 for a node set S (boolean mask over nodes)."""
+        arcs = np.flatnonzero(node_set[self.head] & ~node_set[self.tail])
+        return (arcs.tolist(), [1.0] * len(arcs), 1.0, np.inf)
+
+    # --- solutions ---------------------------------------------------------
+    def tour_to_x(self, tour: Tour) -> np.ndarray:
+        """The 0/1 arc vector of a feasible tour."""
+        n = self.problem.n_items
+        rank = self.problem.item_section_rank
+        x = np.zeros(self.n_arcs)
+        prev = self.start_node
+        for mv in tour:
+            copy = n + self.copy_of[(mv.placeholder, int(rank[mv.item]))]
+            x[self.arc_index[(prev, mv.item)]] = 1.0
+            x[self.arc_index[(mv.item, copy)]] = 1.0
+            prev = copy
+        x[self.arc_index[(prev, self.end_node)]] = 1.0
+        return x
+
+    def components(self, x: np.ndarray, threshold: float = 0.5) -> list[np.ndarray]:
+        """Node sets of the weakly connected parts of the support of x that miss start and end."""
+        on = x > threshold
+        g = csr_array((np.ones(on.sum()), (self.tail[on], self.head[on])), shape=(self.n_nodes, self.n_nodes))
+        _, labels = connected_components(g, directed=True, connection="weak")
+        bad = []
+        n = self.problem.n_items
+        for lab in np.unique(labels[:n]):
+            if lab == labels[self.start_node] or lab == labels[self.end_node]:
+                continue
+            bad.append(labels == lab)
+        return bad
+
+    def x_to_tour(self, x: np.ndarray) -> Tour | None:
+        """Follow the arcs from start; None when x is not one path through every item."""
+        n = self.problem.n_items
+        on = np.flatnonzero(x > 0.5)
+        succ = {int(self.tail[k]): int(self.head[k]) for k in on}
+        tour: list[Move] = []
+        node = succ.get(self.start_node)
+        for _ in range(n):
+            if node is None or not 0 <= node < n:
+                return None
+            copy = succ.get(node)
+            if copy is None or not n <= copy < self.start_node:
+                return None
+            tour.append(Move(node, self.copies[copy - n][0]))
+            node = succ.get(copy)
+        if node != self.end_node or len({m.item for m in tour}) != n:
+            return None
+        return tuple(tour)
+
+    def separate_fractional(self, x: np.ndarray, tol: float = 1e-6, max_cuts: int = 200) -> list[np.ndarray]:
+        """Violated subtour cuts for a fractional x: parts of the support, then exact min cuts start -> item."""
+        sets = self.components(x, threshold=tol)
+        if sets:
+            return sets[:max_cuts]
+        n = self.problem.n_items
+        on = np.flatnonzero(x > tol)
+        flow_graph = _FlowGraph(self.n_nodes, self.tail[on], self.head[on], x[on])
+        found: list[np.ndarray] = []
+        keys: set[bytes] = set()
+        for t in range(n):
+            value, side = flow_graph.min_cut(self.start_node, t)
+            if value >= 1.0 - 1e-6:
+                continue
+            key = np.packbits(side).tobytes()
+            if key in keys:
+                continue
+            keys.add(key)
+            found.append(side)
+            if len(found) >= max_cuts:
+                break
+        return found
+
+
+class _FlowGraph:
+    """A small residual graph for repeated s-t max flows on the support of an LP answer."""
+
+    def __init__(self, n_nodes: int, tail: np.ndarray, head: np.ndarray, cap: np.ndarray) -> None:
+        self.n = n_nodes
+        self.adj: list[list[int]] = [[] for _ in range(n_nodes)]
+        self.to: list[int] = []
+        self.cap0: list[float] = []
+        for a, b, c in zip(tail.tolist(), head.tolist(), cap.tolist(), strict=True):
+            self.adj[a].append(len(self.to))
+            self.to.append(b)
+            self.cap0.append(c)
+            self.adj[b].append(len(self.to))
+            self.to.append(a)
+            self.cap0.append(0.0)
+
+    def min_cut(self, s: int, t: int) -> tuple[float, np.ndarray]:
+        """Max-flow value s -> t and the smallest sink side (nodes that reach t in the residual graph)."""
+        cap = list(self.cap0)
+        to, adj = self.to, self.adj
+        total = 0.0
+        for _ in range(4 * len(to) + 10):
+            prev = [-1] * self.n
+            prev[s] = -2
+            queue = [s]
+            for u in queue:
+                if u == t:
+                    break
+                for e in adj[u]:
+                    v = to[e]
+                    if prev[v] == -1 and cap[e] > 1e-9:
+                        prev[v] = e
+                        queue.append(v)
+            if prev[t] == -1:
+                break
+            push = np.inf
+            v = t
+            while v != s:
+                e = prev[v]
+                push = min(push, cap[e])
+                v = to[e ^ 1]
+            v = t
+            while v != s:
+                e = prev[v]
+                cap[e] -= push
+                cap[e ^ 1] += push
+                v = to[e ^ 1]
+            total += push
+            if total >= 1.0 - 1e-6:
+                return total, np.zeros(0, dtype=bool)
+        side = np.zeros(self.n, dtype=bool)
+        side[t] = True
+        stack = [t]
+        while stack:
+            v = stack.pop()
+            for e in adj[v]:
+                u = to[e]
+                # residual arc u -> v exists when the paired arc e^1 (u -> v) has capacity left
+                if not side[u] and cap[e ^ 1] > 1e-9:
+                    side[u] = True
+                    stack.append(u)
+        return total, side
