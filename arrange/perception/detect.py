@@ -37,6 +37,7 @@ class DetectParams:
     split_depth: float = 0.005  # watershed markers: top-view points at least this far inside the footprint
     split_ratio: float = 0.75  # ... and at least this fraction of the deepest point within `split_window`
     split_window: float = 0.04
+    split_extent: float = 0.045  # only top-view components wider than this can hold several objects
     min_area: float = 2.0e-4  # smaller blobs are noise (m^2 of footprint)
     cap_depth: float = 0.006  # the top cap: points within this of the object's top
     base_band: float = 0.011  # points below this height belong to a piece's foot (chess bases are 8-9 mm)
@@ -166,7 +167,7 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     tb = frame.rgb[::4, ::4][table[::4, ::4]]
     table_b = float(np.median(tb.sum(axis=1, dtype=np.float32))) if tb.size else 1.0
 
-    vv, uu = np.nonzero(fg)
+    vv, uu = np.divmod(np.flatnonzero(fg), w)
     if vv.size == 0:
         return Detections((), (w, h), table_b)
     d = depth[vv, uu].astype(np.float64)
@@ -275,8 +276,11 @@ def _measure_all(frame, p, support, occ, table_b, ids, starts, ends, counts, den
     umin, umax = np.minimum.reduceat(uu, starts), np.maximum.reduceat(uu, starts)
     vmin, vmax = np.minimum.reduceat(vv, starts), np.maximum.reduceat(vv, starts)
     partial = (umin <= 0) | (vmin <= 0) | (umax >= w - 1) | (vmax >= h - 1)
-    occ_near = cv2.dilate(occ.view(np.uint8), np.ones((7, 7), np.uint8))
-    occluded = np.bincount(dense, weights=occ_near[vv, uu], minlength=n) > 0
+    if occ.any():
+        occ_near = cv2.dilate(occ.view(np.uint8), np.ones((7, 7), np.uint8))
+        occluded = np.bincount(dense, weights=occ_near[vv, uu], minlength=n) > 0
+    else:
+        occluded = np.zeros(n, bool)
     base = (hz > p.edge_height) & (hz < p.base_band)
     pixel = np.column_stack([np.bincount(dense, weights=uu, minlength=n), np.bincount(dense, weights=vv, minlength=n)])
     return {"features": feats, "top": top, "support": sz, "cap": cap, "base": base, "color": col / 255.0,
@@ -301,37 +305,39 @@ def _elongation(xy: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
 def _split(mask: np.ndarray, p: DetectParams) -> np.ndarray:
     """Label the top-view mask, splitting touching footprints at the necks between distance-transform peaks.
 
-    Only components with more than one marker (cores deeper than `split_depth`) are split.
+    Only components wider than one object (`split_extent`) are examined, each in its own crop.
     """
-    n, labels = cv2.connectedComponents(mask, connectivity=8)
-    dist = cv2.distanceTransform(mask, cv2.DIST_L2, 3)
-    # markers: cells near the top of their local distance peak (within a window about one object wide),
-    # so that two touching footprints get one marker each even when the neck between them is thick
-    win = max(3, int(round(p.split_window / p.cell)) | 1)
-    local_max = cv2.dilate(dist, cv2.getStructuringElement(cv2.MORPH_RECT, (win, win)))
-    peaks = (dist > p.split_depth / p.cell) & (dist >= p.split_ratio * local_max)
-    nm, markers = cv2.connectedComponents(peaks.astype(np.uint8), connectivity=8)
-    if nm < 3:
-        return labels
-    inside = markers > 0
-    comp_of_marker = np.zeros(nm, np.int64)
-    comp_of_marker[markers[inside]] = labels[inside]
-    counts = np.bincount(comp_of_marker[1:], minlength=n)
-    multi = np.nonzero(counts > 1)[0]
-    if multi.size == 0:
-        return labels
-    # every cell of a multi-marker component goes to its nearest marker (a Voronoi split along the neck)
-    _, near = cv2.distanceTransformWithLabels((~inside).astype(np.uint8), cv2.DIST_L2, 3,
-                                              labelType=cv2.DIST_LABEL_CCOMP)
-    to_marker = np.zeros(int(near.max()) + 1, np.int64)
-    to_marker[near[inside]] = markers[inside]
-    nearest = to_marker[near]
-    out = labels.copy()
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    ext = p.split_extent / p.cell
+    big = np.nonzero((stats[1:, cv2.CC_STAT_WIDTH] > ext) | (stats[1:, cv2.CC_STAT_HEIGHT] > ext))[0] + 1
+    out = labels
     nxt = n
-    for c in multi:
-        region = labels == c
-        for m in np.nonzero(comp_of_marker == c)[0]:
-            if m > 0:
-                out[region & (nearest == m)] = nxt
-                nxt += 1
+    win = max(3, int(round(p.split_window / p.cell)) | 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (win, win))
+    for c in big:
+        x, y, bw, bh = (int(v) for v in stats[c, :4])
+        sl = (slice(max(0, y - 1), y + bh + 1), slice(max(0, x - 1), x + bw + 1))
+        region = labels[sl] == c
+        sub = region.astype(np.uint8)
+        dist = cv2.distanceTransform(sub, cv2.DIST_L2, 3)
+        # markers: cells near the top of their local distance peak (within a window about one object wide),
+        # so that two touching footprints get one marker each even when the neck between them is thick
+        local_max = cv2.dilate(dist, kernel)
+        peaks = (dist > p.split_depth / p.cell) & (dist >= p.split_ratio * local_max)
+        nm, markers = cv2.connectedComponents(peaks.astype(np.uint8), connectivity=8)
+        if nm < 3:
+            continue
+        # every cell goes to its nearest marker (a Voronoi split along the neck)
+        inside = markers > 0
+        _, near = cv2.distanceTransformWithLabels((~inside).astype(np.uint8), cv2.DIST_L2, 3,
+                                                  labelType=cv2.DIST_LABEL_CCOMP)
+        to_marker = np.zeros(int(near.max()) + 1, np.int64)
+        to_marker[near[inside]] = markers[inside]
+        nearest = to_marker[near]
+        if out is labels:
+            out = labels.copy()
+        view = out[sl]
+        for m in range(1, nm):
+            view[region & (nearest == m)] = nxt
+            nxt += 1
     return out
