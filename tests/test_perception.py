@@ -202,6 +202,37 @@ def test_partly_outside_and_unknown_objects_are_reported() -> None:
         pieces.require_known()
 
 
+def test_fallen_pieces_are_unknown_not_guessed() -> None:
+    """Pieces lying on their side are reported as unknown objects, never as some class."""
+    import pybullet as pb
+
+    def fallen(w: World) -> None:
+        w.load_urdf("chess/wp.urdf", (0.45, 0.35, 0.0145), pb.getQuaternionFromEuler((math.pi / 2, 0.0, 0.3)))
+        w.load_urdf("chess/bq.urdf", (0.45, -0.35, 0.0175), pb.getQuaternionFromEuler((math.pi / 2, 0.0, 1.0)))
+
+    pieces = locate(detect(_custom_world_frame([("chess/wk.urdf", (0.40, -0.60, 0.0), 0.0)], fallen)), CAM)
+    assert [p.type for p in pieces.pieces] == ["wk"]
+    assert len(pieces.unknown) >= 2
+    for xy in ((0.45, 0.35), (0.45, -0.35)):
+        assert min(math.hypot(u.xy[0] - xy[0], u.xy[1] - xy[1]) for u in pieces.unknown) < 0.05
+
+
+def test_stored_calibration_matches_a_fresh_one() -> None:
+    """A fresh (small) calibration run agrees with the stored file: the assets and detector have not drifted."""
+    from arrange.perception.calibrate import CalibrateConfig, collect_samples, scene_kinds
+
+    cal = load_calibration()
+    kinds, _ = scene_kinds()
+    some = {t: kinds[t] for t in ("wk", "bn", "wp", "red_cube", "yellow_cross")}
+    samples = collect_samples(some, CAM, CalibrateConfig(renders_clean=1, renders_noisy=0, seed=99))
+    for t in some:
+        f = np.array([s.detection.features for s in samples if s.type == t])
+        assert len(f) >= 5
+        i = cal.types.index(t)
+        z = (f.mean(axis=0) - cal.mean[i]) / cal.std[i]
+        assert np.all(np.abs(z) < 1.5), (t, z)
+
+
 def test_calibration_matches_default_camera_and_round_trips() -> None:
     """The stored calibration was made with the default camera, covers every scene type and survives JSON."""
     cal = load_calibration()

@@ -133,11 +133,18 @@ def problem_from_pieces(spec: SceneSpec, pieces: Pieces, section: int = 0, skip_
     """The problem for a plan: perceived pieces are the items, free slots the placeholders.
 
     Pieces already standing in a slot of their type (and those slots) are left out when `skip_placed`;
-    `region` ((x0, x1), (y0, y1)) keeps only pieces inside it (the conveyor's pick window). Raises
-    PerceptionError naming the cause when a plan cannot be made: unknown objects, a type the scene
-    does not have, or more pieces of a type than free slots for it.
+    `region` ((x0, x1), (y0, y1)) keeps only pieces inside it (the conveyor's pick window; unknown
+    blobs farther than 3 cm outside it are ignored). Raises PerceptionError naming the cause when a
+    plan cannot be made: unknown objects, a type the scene does not have, or more pieces of a type
+    than free slots for it.
     """
-    pieces.require_known()
+    if region is None:
+        pieces.require_known()
+    else:  # only blobs in (or at the edge of) the region can stop this plan; upstream ones are the next section's
+        m = 0.03
+        inside = tuple(u for u in pieces.unknown if region[0][0] - m <= u.xy[0] <= region[0][1] + m
+                       and region[1][0] - m <= u.xy[1] <= region[1][1] + m)
+        Pieces(pieces.pieces, inside).require_known()
     slots = list(spec.slots)
     placed_slots: set[int] = set()
     items: list[Piece] = []
