@@ -27,25 +27,35 @@ from arrange.solver.types import Solution, SolverError, Tour
 class HeuristicParams:
     """Tunables of the iterated local search.
 
-    rounds: perturbation rounds (None: `rounds_per_item` times the item count, at least 50);
+    rounds: perturbation rounds (None: `rounds_per_item` times the item count, at least `min_rounds`);
     neighbours: candidate list length; max_bridge: longest run of pairs moved by one kick;
     reassign_every: rounds between placeholder re-assignments (0: only at the start and end);
     max_reassign_n: largest item count for which the assignment is used;
-    chunk: rounds per compiled call (the time cap is checked between chunks).
+    chunk: rounds per compiled call (the time cap is checked between chunks);
+    place_kicks: per mille of kicks that re-choose a placeholder (typed or spare problems only);
+    accept_ppm: a round that ends within this many parts per million of the best tour is kept;
+    patience, max_strength: every `patience` rounds without progress add a kick step, up to `max_strength`.
     """
 
     rounds: int | None = None
     rounds_per_item: float = 10.0
+    min_rounds: int = 1000
     neighbours: int = 8
     max_bridge: int = 30
     or_len: int = 3
     reassign_every: int = 0
     max_reassign_n: int = 800
     chunk: int = 256
+    place_kicks: int = 500
+    accept_ppm: float = 0.0
+    patience: int = 100
+    max_strength: int = 1
 
     def __post_init__(self) -> None:
         if self.rounds is not None and self.rounds < 0:
             raise ValueError(f"rounds: expected a non-negative integer or None, got {self.rounds!r}")
+        if self.min_rounds < 0:
+            raise ValueError(f"min_rounds: expected a non-negative integer, got {self.min_rounds!r}")
         if not self.rounds_per_item >= 0:
             raise ValueError(f"rounds_per_item: expected >= 0, got {self.rounds_per_item!r}")
         if self.neighbours < 1:
@@ -54,13 +64,21 @@ class HeuristicParams:
             raise ValueError(f"max_bridge: expected at least 1, got {self.max_bridge!r}")
         if not 1 <= self.or_len <= 10:
             raise ValueError(f"or_len: expected 1..10, got {self.or_len!r}")
+        if not 0 <= self.place_kicks <= 1000:
+            raise ValueError(f"place_kicks: expected 0..1000 (per mille), got {self.place_kicks!r}")
+        if not 0 <= self.accept_ppm <= 1e5:
+            raise ValueError(f"accept_ppm: expected 0..100000, got {self.accept_ppm!r}")
+        if self.patience < 1 or self.max_strength < 1:
+            raise ValueError(f"patience, max_strength: expected >= 1, got {self.patience!r}, {self.max_strength!r}")
+        if self.chunk < 1:
+            raise ValueError(f"chunk: expected at least 1, got {self.chunk!r}")
         if self.reassign_every < 0:
             raise ValueError(f"reassign_every: expected >= 0, got {self.reassign_every!r}")
 
     def round_count(self, n_items: int) -> int:
         if self.rounds is not None:
             return self.rounds
-        return max(50, int(round(self.rounds_per_item * n_items)))
+        return max(self.min_rounds, int(round(self.rounds_per_item * n_items)))
 
 
 def _polish(eng: Engine, params: HeuristicParams, reassign: bool) -> None:
@@ -111,7 +129,8 @@ def _run(
         if deadline is not None and time.perf_counter() > deadline:
             break
         step = min(chunk, rounds - done)
-        got = eng.ils(step, params.max_bridge, params.or_len)
+        got = eng.ils(step, params.max_bridge, params.or_len, params.place_kicks, params.accept_ppm,
+                       params.patience, params.max_strength)
         done += got
         if got < step:
             break  # no section block has two pairs: nothing to perturb

@@ -56,7 +56,10 @@ RNG = 3  # generator state
 N_2OPT = 4
 N_OROPT = 5
 N_SPARE = 6
-ST_SIZE = 7
+N_PAIRREV = 7
+N_PSWAP = 8
+STALL = 9  # rounds since the current tour last got shorter
+ST_SIZE = 10
 
 
 @_jit
@@ -274,30 +277,123 @@ def or_opt(a, max_half, seq, pos, X, nb, nbd, tid, blk, blo, bhi, st, fc, queue,
 
 
 @_jit
-def spare_swap(a, n_items, seq, pos, X, cnb, st, fc, queue, inq) -> bool:  # type: ignore[no-untyped-def]
-    """Swap placeholder node `a` for the best free placeholder of its type near its item, if shorter."""
+def _pair_rev_delta(X, seq, x, y) -> float:  # type: ignore[no-untyped-def]
+    """Length change of reversing the order of pairs x..y (each item keeps its placeholder)."""
+    before, after = seq[2 * x - 2], seq[2 * y + 1]
+    delta = dist(X, before, seq[2 * y - 1]) + dist(X, seq[2 * x], after)
+    delta -= dist(X, before, seq[2 * x - 1]) + dist(X, seq[2 * y], after)
+    for k in range(x, y):
+        delta += dist(X, seq[2 * k + 2], seq[2 * k - 1]) - dist(X, seq[2 * k], seq[2 * k + 1])
+    return delta
+
+
+@_jit
+def _pair_rev(seq, pos, x, y) -> None:  # type: ignore[no-untyped-def]
+    i, j = x, y
+    while i < j:
+        for o in range(2):
+            t = seq[2 * i - 1 + o]
+            seq[2 * i - 1 + o] = seq[2 * j - 1 + o]
+            seq[2 * j - 1 + o] = t
+        i += 1
+        j -= 1
+    for z in range(2 * x - 1, 2 * y + 1):
+        pos[seq[z]] = z
+
+
+@_jit
+def pair_reverse(a, seq, pos, X, nb, nbd, pblk, st, fc, queue, inq) -> bool:  # type: ignore[no-untyped-def]
+    """Apply the first improving reversal of a run of whole pairs that adds an empty move at `a`.
+
+    Unlike 2-opt it keeps every carry, so it is always allowed by the types.
+    """
+    last = seq.shape[0] - 1
+    K = nb.shape[1]
+    ia = pos[a]
+    if ia < 0:
+        return False
+    a_place = ia % 2 == 0  # placeholder side (placeholders and start sit at even positions)
+    for t in range(K):
+        c = nb[a, t]
+        if c < 0:
+            break
+        ic = pos[c]
+        if ic < 0:
+            continue
+        iP, iI = (ia, ic) if a_place else (ic, ia)
+        if iP > iI:
+            continue
+        dPI = nbd[a, t]
+        for case in range(2):
+            if case == 0:  # P stays before the run, I becomes its first item
+                if iI == last:
+                    continue
+                x, y = iP // 2 + 1, (iI + 1) // 2
+                if dPI >= dist(X, seq[iP], seq[iP + 1]):
+                    continue
+            else:  # P is the run's first placeholder, I follows the run
+                if iP == 0:
+                    continue
+                x, y = iP // 2, (iI - 1) // 2
+                if dPI >= dist(X, seq[iP], seq[iP + 1]):
+                    continue
+            if y <= x or pblk[x] != pblk[y]:
+                continue
+            delta = _pair_rev_delta(X, seq, x, y)
+            if delta < -EPS:
+                _pair_rev(seq, pos, x, y)
+                fc[0] += delta
+                st[N_PAIRREV] += 1
+                push(seq[2 * x - 2], queue, inq, st)
+                push(seq[2 * x - 1], queue, inq, st)
+                push(seq[2 * y], queue, inq, st)
+                push(seq[2 * y + 1], queue, inq, st)
+                return True
+    return False
+
+
+@_jit
+def place_swap(a, seq, pos, X, cnb, st, fc, queue, inq) -> bool:  # type: ignore[no-untyped-def]
+    """Give the item before placeholder `a` a nearby same-type placeholder instead: a free one
+    (spare) takes `a`'s place, a used one trades places with `a`."""
+    last = seq.shape[0] - 1
     i = pos[a]
-    if i <= 0 or i % 2 == 1 or i >= seq.shape[0] - 1:
+    if i <= 0 or i % 2 == 1 or i >= last:
         return False
     b, c = seq[i - 1], seq[i + 1]
-    old = dist(X, b, a) + dist(X, a, c)
+    d_ba, d_ac = dist(X, b, a), dist(X, a, c)
     best, best_q = -EPS, -1
     for t in range(cnb.shape[1]):
         q = cnb[b, t]
         if q < 0:
             break
-        if pos[q] >= 0:
+        j = pos[q]
+        if q == a:
             continue
-        d = dist(X, b, q) + dist(X, q, c) - old
+        if j < 0:
+            d = dist(X, b, q) + dist(X, q, c) - d_ba - d_ac
+        else:
+            b2, c2 = seq[j - 1], seq[j + 1]  # also right when q is a's neighbour pair
+            d = dist(X, b, q) + dist(X, q, c) + dist(X, b2, a) + dist(X, a, c2)
+            d -= d_ba + d_ac + dist(X, b2, q) + dist(X, q, c2)
         if d < best:
             best, best_q = d, q
     if best_q < 0:
         return False
+    j = pos[best_q]
     seq[i] = best_q
     pos[best_q] = i
-    pos[a] = -1
+    if j < 0:
+        pos[a] = -1
+        st[N_SPARE] += 1
+    else:
+        seq[j] = a
+        pos[a] = j
+        st[N_PSWAP] += 1
+        push(seq[j - 1], queue, inq, st)
+        push(seq[j + 1], queue, inq, st)
+        push(a, queue, inq, st)
     fc[0] += best
-    st[N_SPARE] += 1
     push(b, queue, inq, st)
     push(c, queue, inq, st)
     push(best_q, queue, inq, st)
@@ -305,7 +401,7 @@ def spare_swap(a, n_items, seq, pos, X, cnb, st, fc, queue, inq) -> bool:  # typ
 
 
 @_jit
-def descend(max_steps, max_half, n_items, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi,  # type: ignore[no-untyped-def]
+def descend(max_steps, max_half, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, pblk,  # type: ignore[no-untyped-def]
             st, fc, queue, inq, buf) -> int:
     """Handle queued nodes until no candidate move improves or `max_steps` nodes were handled."""
     steps = 0
@@ -319,8 +415,10 @@ def descend(max_steps, max_half, n_items, seq, pos, X, nb, nbd, cnb, tid, blk, b
         improved = two_opt(a, seq, pos, X, nb, nbd, tid, blk, st, fc, queue, inq)
         if not improved:
             improved = or_opt(a, max_half, seq, pos, X, nb, nbd, tid, blk, blo, bhi, st, fc, queue, inq, buf)
-        if not improved and st[SPARE] == 1:
-            improved = spare_swap(a, n_items, seq, pos, X, cnb, st, fc, queue, inq)
+        if not improved:
+            improved = pair_reverse(a, seq, pos, X, nb, nbd, pblk, st, fc, queue, inq)
+        if not improved:
+            improved = place_swap(a, seq, pos, X, cnb, st, fc, queue, inq)
         if improved:
             push(a, queue, inq, st)
     return steps
@@ -373,6 +471,52 @@ def double_bridge(max_pairs, seq, pos, X, pblk, bfirst, blast, st, fc, queue, in
 
 
 @_jit
+def _around(X, seq, z) -> float:  # type: ignore[no-untyped-def]
+    """Length of the two edges at position z."""
+    return dist(X, seq[z - 1], seq[z]) + dist(X, seq[z], seq[z + 1])
+
+
+@_jit
+def place_kick(seq, pos, X, tid, tplace, tstart, st, fc, queue, inq) -> bool:  # type: ignore[no-untyped-def]
+    """Give a random item a random other placeholder of its type (swapping with its user, if any)."""
+    n = (seq.shape[0] - 2) // 2
+    x = 1 + rand_below(st, n)
+    i = 2 * x
+    a = seq[i]
+    t = tid[a]
+    k = tstart[t + 1] - tstart[t]
+    if k < 2:
+        return False
+    q = tplace[tstart[t] + rand_below(st, k)]
+    if q == a:
+        return False
+    j = pos[q]
+    if j < 0:
+        old = _around(X, seq, i)
+        seq[i] = q
+        pos[q] = i
+        pos[a] = -1
+        fc[0] += _around(X, seq, i) - old
+    else:
+        old = _around(X, seq, i) + _around(X, seq, j)
+        if abs(i - j) == 2:  # neighbouring pairs share one edge; count it once
+            old -= dist(X, seq[min(i, j)], seq[min(i, j) + 1])
+        seq[i], seq[j] = q, a
+        pos[q], pos[a] = i, j
+        new = _around(X, seq, i) + _around(X, seq, j)
+        if abs(i - j) == 2:
+            new -= dist(X, seq[min(i, j)], seq[min(i, j) + 1])
+        fc[0] += new - old
+        push(seq[j - 1], queue, inq, st)
+        push(seq[j + 1], queue, inq, st)
+        push(a, queue, inq, st)
+    push(seq[i - 1], queue, inq, st)
+    push(seq[i + 1], queue, inq, st)
+    push(q, queue, inq, st)
+    return True
+
+
+@_jit
 def _restore(seq, pos, saved) -> None:  # type: ignore[no-untyped-def]
     for x in range(seq.shape[0]):
         pos[seq[x]] = -1
@@ -382,23 +526,41 @@ def _restore(seq, pos, saved) -> None:  # type: ignore[no-untyped-def]
 
 
 @_jit
-def ils(rounds, max_pairs, max_half, n_items, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, pblk, bfirst, blast,  # type: ignore[no-untyped-def]
+def ils(rounds, max_pairs, max_half, place_share, accept_ppm, patience, max_strength,  # type: ignore[no-untyped-def]
+        seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, pblk, bfirst, blast, tplace, tstart,
         st, fc, queue, inq, buf, cur, best) -> int:
     """Run `rounds` perturb-descend rounds; accept a round when it is not longer; keep the best in `best`/fc[1].
 
-    Returns the number of rounds done (fewer only when no block can be perturbed).
+    A round's kick re-chooses one placeholder with probability `place_share` (in 1/1000), else it is a
+    double bridge. A round is kept when it is not longer than before it, or within `accept_ppm`
+    (parts per million) of the best. After every `patience` rounds without a shorter tour the kick
+    gets one more random step, up to `max_strength` steps. Returns the number of rounds done (fewer
+    only when nothing can be perturbed).
     """
     max_steps = 50 * seq.shape[0]
     for r in range(rounds):
         cur[:] = seq
         cur_cost = fc[0]
-        if not double_bridge(max_pairs, seq, pos, X, pblk, bfirst, blast, st, fc, queue, inq, buf):
-            return r
-        descend(max_steps, max_half, n_items, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, st, fc, queue, inq, buf)
+        strength = 1 + min(max_strength - 1, st[STALL] // patience)
+        for _ in range(strength):
+            kicked = False
+            if place_share > 0 and rand_below(st, 1000) < place_share:
+                kicked = place_kick(seq, pos, X, tid, tplace, tstart, st, fc, queue, inq)
+            if not kicked:
+                kicked = double_bridge(max_pairs, seq, pos, X, pblk, bfirst, blast, st, fc, queue, inq, buf)
+            if not kicked and place_share > 0:
+                kicked = place_kick(seq, pos, X, tid, tplace, tstart, st, fc, queue, inq)
+            if not kicked:
+                return r
+        descend(max_steps, max_half, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, pblk, st, fc, queue, inq, buf)
         while st[QLEN] > 0:  # step cap hit: drop the rest of the queue
             st[QLEN] -= 1
             inq[queue[st[QLEN]]] = False
-        if fc[0] <= cur_cost + EPS:
+        if fc[0] < cur_cost - EPS:
+            st[STALL] = 0
+        else:
+            st[STALL] += 1
+        if fc[0] <= cur_cost + EPS or fc[0] <= fc[1] * (1.0 + accept_ppm * 1e-6):
             if fc[0] < fc[1] - EPS:
                 best[:] = seq
                 fc[1] = fc[0]
@@ -439,6 +601,11 @@ class Engine:
         ss = np.random.SeedSequence(seed)
         self.st[RNG] = 1 + int(ss.generate_state(1, dtype=np.uint64)[0] % np.uint64(RNG_MOD - 1))
         self.fc = np.zeros(2)  # current cost, best cost
+        ptid = self.tid[n : n + m]
+        self.tplace = (np.argsort(ptid, kind="stable") + n).astype(np.int64)  # placeholder nodes grouped by type
+        self.tstart = np.searchsorted(ptid[self.tplace - n], np.arange(len(names) + 1)).astype(np.int64)
+        # placeholders can be re-chosen beyond 2-opt's reach: several types, spares, or sections
+        self.assignment_free = len(names) > 1 or m > n or len(problem.sections) > 1
         self._blocks(problem)
         self._neighbours(problem, k)
         self.seq = np.zeros(2 * n + 2, dtype=np.int64)
@@ -543,8 +710,8 @@ class Engine:
     def descend(self, max_half: int, max_steps: int | None = None) -> int:
         """Local search from the queued nodes; afterwards the best tour is updated if beaten."""
         steps = 50 * len(self.seq) if max_steps is None else max_steps
-        done = descend(steps, max_half, self.n, self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb, self.tid,
-                       self.blk, self.blo, self.bhi, self.st, self.fc, self.queue, self.inq, self.buf)
+        done = descend(steps, max_half, self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb, self.tid,
+                       self.blk, self.blo, self.bhi, self.pblk, self.st, self.fc, self.queue, self.inq, self.buf)
         self.clear_queue()
         self._note_best()
         return int(done)
@@ -554,10 +721,14 @@ class Engine:
             self.fc[1] = self.fc[0]
             self.best[:] = self.seq
 
-    def ils(self, rounds: int, max_pairs: int, max_half: int) -> int:
-        return int(ils(rounds, max_pairs, max_half, self.n, self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb,
-                       self.tid, self.blk, self.blo, self.bhi, self.pblk, self.bfirst, self.blast, self.st, self.fc,
-                       self.queue, self.inq, self.buf, self.cur, self.best))
+    def ils(self, rounds: int, max_pairs: int, max_half: int, place_share: int, accept_ppm: float,
+            patience: int, max_strength: int) -> int:
+        """Perturb-descend rounds (see `ils`); placeholder kicks only where placeholders can be re-chosen."""
+        share = place_share if self.assignment_free else 0
+        return int(ils(rounds, max_pairs, max_half, share, float(accept_ppm), max(1, patience), max(1, max_strength),
+                       self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb,
+                       self.tid, self.blk, self.blo, self.bhi, self.pblk, self.bfirst, self.blast, self.tplace,
+                       self.tstart, self.st, self.fc, self.queue, self.inq, self.buf, self.cur, self.best))
 
     def go_best(self) -> None:
         """Make the best tour found the current one."""
@@ -610,5 +781,7 @@ class Engine:
             "moves_2opt": int(self.st[N_2OPT]),
             "moves_oropt": int(self.st[N_OROPT]),
             "moves_spare": int(self.st[N_SPARE]),
+            "moves_pair_reverse": int(self.st[N_PAIRREV]),
+            "moves_place_swap": int(self.st[N_PSWAP]),
             "lap_gains": self.lap_gains,
         }

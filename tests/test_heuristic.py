@@ -1,0 +1,204 @@
+"""Tests of the iterated local search (`arrange.solver.heuristic`) and its kernels."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arrange.problem import Item, Placeholder, Problem, load, load_author_all
+from arrange.solver.bruteforce import bruteforce_tour
+from arrange.solver.check import check
+from arrange.solver.greedy import greedy_tour
+from arrange.solver.heuristic import HeuristicParams, heuristic_solution, heuristic_tour
+from arrange.solver.localsearch import Engine, seq_cost
+from arrange.solver.types import Move
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="shared data folder not present")
+
+
+def random_problem(rng: np.random.Generator, n: int, types: int, spare: int, sections: int, dim: int = 2) -> Problem:
+    """A random instance: `types` item classes, `spare` extra placeholders, items spread over `sections`."""
+    names = [f"t{k}" for k in range(types)]
+    items = [
+        Item(tuple(rng.uniform(-1, 1, dim)), names[i % types], int(rng.integers(0, sections))) for i in range(n)
+    ]
+    places = [Placeholder(tuple(rng.uniform(-1, 1, dim)), items[i].type) for i in range(n)]
+    places += [Placeholder(tuple(rng.uniform(-1, 1, dim)), names[int(rng.integers(0, types))]) for _ in range(spare)]
+    order = rng.permutation(len(places))
+    return Problem(
+        tuple(items), tuple(places[k] for k in order), tuple(rng.uniform(-1, 1, dim)), tuple(rng.uniform(-1, 1, dim))
+    )
+
+
+def variants(seed: int, count: int, n_lo: int, n_hi: int) -> list[Problem]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        n = int(rng.integers(n_lo, n_hi + 1))
+        types, spare, sections = (int(v) for v in rng.integers([1, 0, 1], [4, 4, 4]))
+        out.append(random_problem(rng, n, types, spare, sections, int(rng.choice([2, 3]))))
+    return out
+
+
+FAST = HeuristicParams(min_rounds=200, rounds_per_item=5)
+
+
+@pytest.mark.parametrize("k", range(40))
+def test_feasible_and_not_worse_than_greedy_on_random_variants(k: int) -> None:
+    """Tours on random typed/spare/sectioned instances pass the checker and never lose to greedy."""
+    (p,) = variants(1000 + k, 1, 1, 60)
+    tour = heuristic_tour(p, seed=k, params=FAST)
+    res = check(p, tour)
+    assert res.feasible, res.errors
+    assert res.cost <= check(p, greedy_tour(p)).cost + 1e-9
+
+
+def test_same_seed_same_tour() -> None:
+    """The same seed gives the same tour; the run depends on nothing else."""
+    (p,) = variants(7, 1, 40, 40)
+    a = heuristic_tour(p, seed=3, params=FAST)
+    b = heuristic_tour(p, seed=3, params=FAST)
+    assert a == b
+
+
+def test_seeds_drive_the_search() -> None:
+    """Different seeds explore differently (the kick sequence comes from the seed)."""
+    rng = np.random.default_rng(11)
+    p = random_problem(rng, 80, 1, 0, 1)
+    tours = {heuristic_tour(p, seed=s, params=HeuristicParams(rounds=300)) for s in range(4)}
+    assert len(tours) > 1
+
+
+def test_improves_greedy_substantially_on_single_type() -> None:
+    """On a 100-pair single-type instance the search cuts greedy's length by more than 10 %."""
+    rng = np.random.default_rng(5)
+    p = random_problem(rng, 100, 1, 0, 1)
+    cost = check(p, heuristic_tour(p, seed=0, params=FAST)).cost
+    assert cost < 0.9 * check(p, greedy_tour(p)).cost
+
+
+def test_near_optimal_on_tiny_random_instances() -> None:
+    """Against brute force on tiny random variants: most optimal, none more than 5 % off."""
+    probs = variants(2024, 40, 2, 6)
+    gaps = []
+    for k, p in enumerate(probs):
+        _, best = bruteforce_tour(p)
+        cost = check(p, heuristic_tour(p, seed=k)).cost
+        assert cost >= best - 1e-9
+        gaps.append(cost / best - 1)
+    assert max(gaps) < 0.05
+    assert sum(g < 1e-9 for g in gaps) >= 0.85 * len(gaps)
+
+
+def test_single_item_and_no_freedom() -> None:
+    """With one item the only choices are placeholders: the nearest detour wins."""
+    p = Problem.create(
+        [Item((1.0, 0.0))], [Placeholder((5.0, 5.0)), Placeholder((1.0, 1.0))], (0.0, 0.0), (0.0, 0.0)
+    )
+    assert heuristic_tour(p) == (Move(0, 1),)
+
+
+def test_sections_are_respected_and_spares_used() -> None:
+    """A handmade instance whose good tour needs a spare placeholder and section order."""
+    items = [Item((1.0, 0.0), "a", 1), Item((-1.0, 0.0), "a", 0), Item((0.0, 2.0), "b", 0)]
+    places = [Placeholder((9.0, 9.0), "a"), Placeholder((1.1, 0.0), "a"), Placeholder((-1.1, 0.0), "a"),
+              Placeholder((0.0, 2.1), "b")]
+    p = Problem.create(items, places, (0.0, 0.0))
+    tour = heuristic_tour(p)
+    res = check(p, tour)
+    assert res.feasible, res.errors
+    assert tour[-1].item == 0  # the section-1 item comes last
+    assert {m.placeholder for m in tour} == {1, 2, 3}  # the far spare stays empty
+
+
+def test_initial_tour_is_used_and_checked() -> None:
+    """A given initial tour is the starting point; an infeasible one is refused."""
+    (p,) = variants(3, 1, 10, 10)
+    start = greedy_tour(p)
+    tour = heuristic_tour(p, params=HeuristicParams(rounds=0), initial=start)
+    assert check(p, tour).cost <= check(p, start).cost + 1e-12
+    bad = (start[0],) * len(start)
+    with pytest.raises(Exception, match="initial tour is infeasible"):
+        heuristic_tour(p, initial=bad)
+
+
+def test_time_limit_caps_a_long_run() -> None:
+    """A huge round budget with a short time cap returns promptly with a feasible tour."""
+    rng = np.random.default_rng(9)
+    p = random_problem(rng, 200, 1, 0, 1)
+    sol = heuristic_solution(p, seed=1, time_limit=0.3, params=HeuristicParams(rounds=10**9, chunk=64))
+    assert sol.seconds < 3.0
+    assert check(p, sol.tour).feasible
+    assert math.isclose(sol.cost, check(p, sol.tour).cost)
+    assert sol.status == "feasible"
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"rounds": -1}, {"neighbours": 0}, {"max_bridge": 0}, {"or_len": 0}, {"place_kicks": 1001}, {"chunk": 0},
+     {"patience": 0}, {"min_rounds": -1}],
+)
+def test_bad_params_are_named(kwargs: dict[str, int]) -> None:
+    """Out-of-range parameters raise an error naming the field."""
+    with pytest.raises(ValueError, match=next(iter(kwargs))):
+        HeuristicParams(**kwargs)
+
+
+def test_bad_seed_and_time_limit() -> None:
+    """A negative seed or a non-positive time limit is refused by name."""
+    (p,) = variants(4, 1, 3, 3)
+    with pytest.raises(ValueError, match="seed"):
+        heuristic_tour(p, seed=-1)
+    with pytest.raises(ValueError, match="time_limit"):
+        heuristic_tour(p, time_limit=0.0)
+
+
+def test_engine_cost_bookkeeping_matches_checker() -> None:
+    """The engine's running cost equals the recomputed cost after a descent and kicks."""
+    rng = np.random.default_rng(12)
+    p = random_problem(rng, 50, 3, 5, 2)
+    eng = Engine(p, 8, 0)
+    eng.set_tour(greedy_tour(p))
+    eng.push_all()
+    eng.descend(3)
+    assert math.isclose(eng.cost, check(p, eng.tour()).cost, rel_tol=1e-9)
+    eng.ils(100, 10, 3, 500, 0.0, 50, 2)
+    assert math.isclose(eng.cost, seq_cost(eng.X, eng.seq), rel_tol=1e-9)
+    assert check(p, eng.tour(eng.best)).feasible
+
+
+@needs_data
+def test_typed_reference_optima() -> None:
+    """On the tiny, packing and time-frame reference sets the tours are within 1 % of the optimum, mostly at it."""
+    files = sorted((DATA / "typed" / "tiny").glob("*.json"))[:20]
+    files += sorted((DATA / "typed" / "packing").glob("*.json"))[:4]
+    files += sorted((DATA / "timeframe46").glob("*.json"))[:10]
+    assert files
+    gaps = []
+    for f in files:
+        p = load(f)
+        ref = p.extras["reference"]["optimal_cost"]
+        res = check(p, heuristic_tour(p, seed=0))
+        assert res.feasible, res.errors
+        assert res.cost >= ref * (1 - 1e-9)
+        gaps.append(res.cost / ref - 1)
+    assert max(gaps) < 0.01
+    assert np.mean(gaps) < 0.001
+
+
+@needs_data
+def test_author_100_within_a_small_gap() -> None:
+    """On three 100-pair instances of the earlier study the tours are within 0.5 % of the published optimum."""
+    probs = load_author_all(DATA / "author_jra" / "experimental_n_100_data.csv")
+    path = DATA / "author_jra" / "gurobi_results" / "updated_experiment_n_100_results.csv"
+    with path.open() as f:
+        best = {int(r["experiment_id"]): float(r["best_cost"]) for r in csv.DictReader(f)}
+    for e in sorted(probs)[:3]:
+        cost = check(probs[e], heuristic_tour(probs[e], seed=0)).cost
+        assert cost >= best[e - 1000] * (1 - 1e-4)
+        assert cost <= best[e - 1000] * 1.005
