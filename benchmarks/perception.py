@@ -45,7 +45,7 @@ class SceneResult:
     perceive_cpu_s: float = 0.0
 
 
-def evaluate(scene: str, seed: int, noisy: bool, spec=None) -> SceneResult:  # type: ignore[no-untyped-def]
+def evaluate(scene: str, seed: int, noisy: bool, spec=None, cal=None) -> SceneResult:  # type: ignore[no-untyped-def]
     """Build one seeded scene, render it, perceive it, and compare with the simulator's ground truth."""
     spec = spec or overhead_camera()
     ss = np.random.SeedSequence([seed, 1 if noisy else 0])
@@ -60,9 +60,9 @@ def evaluate(scene: str, seed: int, noisy: bool, spec=None) -> SceneResult:  # t
         t0 = time.perf_counter()
         frame = render(w, spec, CameraNoise.typical() if noisy else None, noise_rng if noisy else None)
         t1 = time.perf_counter()
-    params = DetectParams(classes=tuple(sorted(sspec.kinds)))
+    params = DetectParams(classes=tuple(sorted(sspec.kinds)), calibration=cal)
     t2, c2 = time.perf_counter(), time.process_time()
-    pieces = locate(detect(frame, params), spec)
+    pieces = locate(detect(frame, params), spec, cal)
     t3, c3 = time.perf_counter(), time.process_time()
     res.render_s, res.perceive_s, res.perceive_cpu_s = t1 - t0, t3 - t2, c3 - c2
     true_xy = np.array([p.pos[:2] for p in truth])
@@ -121,6 +121,28 @@ def run(scene: str, n: int, noisy: bool, first_seed: int) -> dict:
     }
 
 
+def resolution_sweep(n: int, first_seed: int, sizes: tuple[tuple[int, int], ...]) -> list[dict]:
+    """Chess scenes (noise off) at several overhead resolutions, each with its own fresh calibration."""
+    from arrange.perception.calibrate import CalibrateConfig, collect_samples, fit, scene_kinds
+
+    out = []
+    kinds, shapes = scene_kinds()
+    for w, h in sizes:
+        spec = overhead_camera(w, h)
+        cal = fit(collect_samples(kinds, spec, CalibrateConfig()), spec, list(kinds), shapes, verbose=False)
+        errs, wrong, renders = [], 0, []
+        for s in range(first_seed, first_seed + n):
+            r = evaluate("chess", s, False, spec, cal)
+            errs += r.errors_m
+            wrong += r.objects - r.found + r.wrong_class + r.unknown
+            renders.append(r.render_s)
+        e = np.array(errs) * 1000
+        out.append({"size": f"{w}x{h}", "mm_per_px": 1000 * spec.eye[2] / spec.focal, "objects": 32 * n,
+                    "class_errors": wrong, "median_mm": float(np.median(e)), "max_mm": float(np.max(e)),
+                    "render_ms": 1000 * float(np.median(renders))})
+    return out
+
+
 def table(rows: list[dict]) -> str:
     """Markdown table of the aggregated rows."""
     head = ("| scene | noise | scenes | objects | missed | extra | wrong class | unknown | class errors % "
@@ -141,6 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenes", type=int, default=20, help="seeded scenes per scene type and noise setting")
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--out", default=str(Path(__file__).with_suffix(".md")), help="markdown result file ('' = none)")
+    ap.add_argument("--sweep", type=int, default=5, help="chess scenes per resolution in the sweep (0: skip)")
     args = ap.parse_args(argv)
     rows = []
     for scene in ("chess", "packing"):
@@ -156,6 +179,17 @@ def main(argv: list[str] | None = None) -> int:
                 print("   ", c)
     md = table(rows)
     print(md)
+    sweep_md = []
+    if args.sweep > 0:
+        sweep = resolution_sweep(args.sweep, args.first_seed, ((640, 340), (768, 408), (1024, 544)))
+        sweep_md = ["Resolution sweep (chess, noise off, each resolution with its own calibration, "
+                    f"{args.sweep} scenes): why the default is 1024x544.", "",
+                    "| overhead size | mm per pixel on the table | objects | class errors | median mm | max mm "
+                    "| render ms (median) |", "|---|---|---|---|---|---|---|"]
+        sweep_md += [f"| {r['size']} | {r['mm_per_px']:.2f} | {r['objects']} | {r['class_errors']} | "
+                     f"{r['median_mm']:.2f} | {r['max_mm']:.2f} | {r['render_ms']:.0f} |" for r in sweep]
+        sweep_md.append("")
+        print("\n".join(sweep_md))
     if args.out:
         spec = overhead_camera()
         noise = CameraNoise.typical()
@@ -194,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
             "",
             *conf,
             "",
+            *sweep_md,
         ])
         Path(args.out).write_text(text)
         print(f"wrote {args.out}")

@@ -130,7 +130,7 @@ def fit_centre(samples: list[Sample], spec: CameraSpec) -> tuple[CentreModel, fl
 
 
 def fit(samples: list[Sample], spec: CameraSpec, types: Sequence[str],
-        shapes: Mapping[str, str] | None = None) -> Calibration:
+        shapes: Mapping[str, str] | None = None, verbose: bool = True) -> Calibration:
     """Mean and spread (with floors) of each feature per type, and a centre model per shape.
 
     `shapes` maps a type to its shape (e.g. "wq" and "bq" share the queen's); the centre models are fitted
@@ -145,8 +145,9 @@ def fit(samples: list[Sample], spec: CameraSpec, types: Sequence[str],
             raise RuntimeError(f"calibration: only {len(mine)} noise-free samples of shape {shape!r}")
         model, err = fit_centre(mine, spec)
         models[shape] = model
-        print(f"{shape:16s} centre by {model.method}: radial bias {model.radial:+.5f}, "
-              f"98th pct error {err * 1000:.2f} mm (noise off)")
+        if verbose:
+            print(f"{shape:16s} centre by {model.method}: radial bias {model.radial:+.5f}, "
+                  f"98th pct error {err * 1000:.2f} mm (noise off)")
     means, stds, counts, centres = [], [], [], []
     for t in types:
         mine = [s for s in samples if s.type == t]
@@ -175,8 +176,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arrange.perception.calibrate", description=__doc__)
     ap.add_argument("--out", default=str(CALIBRATION_FILE), help="where to write the calibration JSON")
     ap.add_argument("--renders", type=int, default=4, help="renders without and with noise each (default 4)")
+    ap.add_argument("--width", type=int, default=None, help="overhead camera width in pixels (default: its default)")
+    ap.add_argument("--height", type=int, default=None, help="overhead camera height in pixels")
     args = ap.parse_args(argv)
-    spec = overhead_camera()
+    default = overhead_camera()
+    spec = overhead_camera(args.width or default.width, args.height or default.height)
     cfg = CalibrateConfig(renders_clean=args.renders, renders_noisy=args.renders)
     kinds, shapes = scene_kinds()
     samples = collect_samples(kinds, spec, cfg)
