@@ -179,7 +179,7 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
     carry_gap = arm.finger_gap()
     if r.ik_failures:  # put the object back where it was and report
         tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))
-        arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+        arm.grip(st.release_width, min_steps=prm.release_settle_steps)
         tally.add(arm.move_line((px, py, travel), speed=prm.retreat_speed, settle=False))
         return log("ik_failure", attempts, f"no IK on the way to the slot {st.slot or st.place[:2]}; put back")
     if not _held(carry_gap, st, prm):
@@ -190,9 +190,9 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         return log("grasped", attempts, f"no IK at the place pose {st.slot or st.place[:2]}")
     carry_gap = arm.finger_gap()
     if not _held(carry_gap, st, prm):
-        arm.grip(st.open_width)
+        arm.grip(st.release_width)
         tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed))
         return log("dropped", attempts, "the finger gap closed while lowering")
-    arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+    arm.grip(st.release_width, min_steps=prm.release_settle_steps)
     tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed, settle=False))
     return log("placed", attempts)

@@ -18,16 +18,24 @@ import numpy as np
 from arrange.problem import Problem
 from arrange.solver.types import Move
 
-# Gripper geometry in the tool frame (u: closing direction, v: across it, z: up from the tool point).
-FINGER_THICKNESS = 0.012  # m, outward extent of a finger pad beyond its inner face (near the tip)
-FINGER_HALF_WIDTH = 0.0105  # m, half the finger's extent along v
+# Gripper geometry in the tool frame (u: closing direction, v: across it, z: up from the tool point),
+# measured from the Panda's collision meshes: boxes (u from the pad face outward or |u| limit, |v|, z0, z1).
 FINGER_BOTTOM = -0.007  # m, fingertips below the tool point
-FINGER_TOP = 0.047
-HAND_HALF_LENGTH = 0.104  # m, along u
-HAND_HALF_WIDTH = 0.032  # m, along v
-HAND_BOTTOM = 0.039  # m, above the tool point
+FINGER_BOXES = (  # (outward thickness beyond the pad face, half width along v, z0, z1)
+    (0.020, 0.0105, FINGER_BOTTOM, 0.012),
+    (0.0265, 0.0105, 0.012, 0.047),
+)
+HAND_BOTTOM = 0.039  # m, the hand's lowest point above the tool point
+HAND_BOXES = (  # (half length along u, half width along v, z0, z1): the hand narrows toward the fingers
+    (0.101, 0.021, HAND_BOTTOM, 0.055),
+    (0.103, 0.028, 0.055, 0.085),
+    (0.104, 0.032, 0.085, 0.30),
+)
+HAND_HALF_LENGTH = 0.104
 MAX_OPEN = 0.08  # m, widest finger gap
 CLEARANCE_CAP = 0.05  # clearances beyond this count as "free"
+
+Profile = tuple[tuple[float, float, float], ...]  # (z0, z1, radius) bands of an object, from its base
 
 
 @dataclass(frozen=True)
@@ -35,6 +43,7 @@ class PlanParams:
     """Tunables of planning: finger opening margin, travel height margin and yaw search."""
 
     open_margin: float = 0.008  # m, each side, beyond the object's widest extent
+    release_margin: float = 0.006  # m, each side, beyond the grasp width when letting go
     travel_margin: float = 0.025  # m, carried objects pass this far above the tallest object
     yaw_candidates: int = 24  # symmetric objects: yaws tried in [0, pi)
     good_clearance: float = 0.012  # m, clearances at least this large count as equally good
@@ -43,7 +52,8 @@ class PlanParams:
     rest_z: float = 0.25  # m, tool height at the start and end point
 
     def __post_init__(self) -> None:
-        for name in ("open_margin", "travel_margin", "rest_z", "hand_margin", "tip_depth", "good_clearance"):
+        for name in ("open_margin", "release_margin", "travel_margin", "rest_z", "hand_margin", "tip_depth",
+                     "good_clearance"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")
@@ -56,7 +66,8 @@ class PickPlace:
     """One step: pick item `item` at `pick` (base centre) and put it on `place` (slot surface centre).
 
     `grasp_z` is the tool height above the object's base when closing, `grasp_width` the expected
-    gap between the fingers when holding it, `open_width` the gap when approaching. Yaws are the
+    gap between the fingers when holding it, `open_width` the gap when approaching, `release_width`
+    the gap when letting go (small, to spare the neighbours). Yaws are the
     world angles of the closing direction at pick and at place; the clearances (m) say how close the
     gripper comes to a neighbour there (CLEARANCE_CAP when nothing is near).
     """
@@ -71,6 +82,7 @@ class PickPlace:
     grasp_z: float
     grasp_width: float
     open_width: float
+    release_width: float
     height: float
     pick_yaw: float
     place_yaw: float
@@ -169,11 +181,11 @@ def make_plan(
     travel_z = surf + grip_max + tallest + prm.travel_margin
     empty_z = surf + tallest + prm.travel_margin - FINGER_BOTTOM  # fingertips clear of every object
 
-    # the scene as the plan sees it: where each object stands now (x, y, z_base, radius, height)
-    standing: dict[tuple[str, int], tuple[float, float, float, float, float]] = {}
+    # the scene as the plan sees it: where each object stands now (x, y, z_base, profile)
+    profiles = {t: kind_profile(kd) for t, kd in kinds.items()}
+    standing: dict[tuple[str, int], tuple[float, float, float, Profile]] = {}
     for i, it in enumerate(problem.items):
-        kd = kinds[it.type]
-        standing[("item", i)] = (it.pos[0], it.pos[1], zs[i], _radius(kd), kd.height)
+        standing[("item", i)] = (it.pos[0], it.pos[1], zs[i], profiles[it.type])
     steps = []
     yaw_now = 0.0  # the closing angle of the previous grasp: prefer turning the wrist little
     for k, mv in enumerate(tour):
@@ -182,31 +194,35 @@ def make_plan(
         slot = slots[ph_slot[mv.placeholder]]
         pick = (float(it.pos[0]), float(it.pos[1]), float(zs[mv.item]))
         place = (float(slot.pos[0]), float(slot.pos[1]), float(slot.pos[2]))
-        open_w = min(MAX_OPEN, max(kd.width, _max_width(kd)) + 2 * prm.open_margin)
+        symmetric = bool(getattr(kd, "symmetric", True))
+        if symmetric or item_yaw is None:
+            open_w = min(MAX_OPEN, max(kd.width, _max_width(kd)) + 2 * prm.open_margin)
+        else:  # the fingers meet the object square to its faces: its grasp width is what passes between them
+            open_w = min(MAX_OPEN, kd.width + 2 * prm.open_margin)
+        release_w = min(open_w, kd.width + 2 * prm.release_margin)
         del standing[("item", mv.item)]
         others = list(standing.values())
         obj_yaw = 0.0 if item_yaw is None else float(item_yaw[mv.item])
-        if getattr(kd, "symmetric", True):
+        if symmetric:
             cands = [math.pi * j / prm.yaw_candidates for j in range(prm.yaw_candidates)]
         else:
             cands = [obj_yaw + 0.5 * math.pi * j for j in range(2)]
         gz = grasp_height(kd, prm)
         pick_yaw, pick_cl = _best_yaw(cands, pick, gz, open_w, others, yaw_now, prm.good_clearance)
-        if getattr(kd, "symmetric", True):
-            place_cands = cands
-        else:  # keep the object's faces square to the slot: turn by a multiple of 90 degrees overall
-            place_cands = [pick_yaw - obj_yaw + 0.5 * math.pi * j for j in range(2)]
-        place_yaw, place_cl = _best_yaw(place_cands, place, gz, open_w, others, pick_yaw, prm.good_clearance)
+        # objects that are not round keep their faces square to the slot: turn by multiples of 90 degrees
+        place_cands = cands if symmetric else [pick_yaw - obj_yaw + 0.5 * math.pi * j for j in range(2)]
+        place_yaw, place_cl = _best_yaw(place_cands, place, gz, release_w, others, pick_yaw, prm.good_clearance)
         yaw_now = place_yaw
         steps.append(PickPlace(
             index=k, item=mv.item, placeholder=mv.placeholder, type=it.type, section=it.section,
             pick=pick, place=place, grasp_z=gz, grasp_width=float(kd.width),
-            open_width=float(open_w), height=float(kd.height), pick_yaw=_wrap_half(pick_yaw),
+            open_width=float(open_w), release_width=float(release_w), height=float(kd.height),
+            pick_yaw=_wrap_half(pick_yaw),
             place_yaw=_wrap_half(place_yaw), pick_clearance=pick_cl, place_clearance=place_cl,
             slot=str(getattr(slot, "name", "")),
             travel_z=float(max(empty_z, surf + gz + tallest + prm.travel_margin)),
         ))
-        standing[("slot", mv.placeholder)] = (place[0], place[1], place[2], _radius(kd), kd.height)
+        standing[("slot", mv.placeholder)] = (place[0], place[1], place[2], profiles[it.type])
     start = (float(problem.start[0]), float(problem.start[1]), max(prm.rest_z, travel_z))
     end = (float(problem.end[0]), float(problem.end[1]), max(prm.rest_z, travel_z))
     return Plan(tuple(steps), float(travel_z), start, end, problem.name)
@@ -240,9 +256,32 @@ def _max_width(kind: Any) -> float:
     return float(getattr(kind, "max_width", 0.0) or kind.width)
 
 
-def _radius(kind: Any) -> float:
-    """Radius of the circle that holds the object's footprint at any height."""
-    return 0.5 * max(float(getattr(kind, "base_width", 0.0) or 0.0), _max_width(kind), float(kind.width))
+def kind_profile(kind: Any) -> Profile:
+    """The (z0, z1, radius) bands that bound an object kind: from the scene's part list when it has
+    one for this kind (chess pieces are thinner above their foot), else one cylinder around it all."""
+    parts = _design_parts(str(kind.type))
+    if parts:
+        out = []
+        for part in parts:
+            if part.shape == "cylinder" or part.shape == "hexagon":
+                r = float(part.radius)
+            else:
+                r = 0.5 * math.hypot(float(part.sx), float(part.sy))
+            out.append((float(part.z0), float(part.z1), r))
+        return tuple(out)
+    r = 0.5 * max(float(getattr(kind, "base_width", 0.0) or 0.0), _max_width(kind), float(kind.width))
+    return ((0.0, float(kind.height), r),)
+
+
+def _design_parts(t: str) -> tuple[Any, ...]:
+    try:
+        from arrange.scenes import kinds as K
+    except ImportError:  # planning works without the scene package, with cylinder bounds
+        return ()
+    d = K.PACK_DESIGNS.get(t)
+    if d is None and len(t) == 2 and t[0] in "wb":
+        d = K.PIECES.get(t[1])
+    return tuple(d.parts) if d is not None else ()
 
 
 def _wrap_half(a: float) -> float:
@@ -252,11 +291,12 @@ def _wrap_half(a: float) -> float:
 
 def _best_yaw(
     cands: Sequence[float], at: tuple[float, float, float], grasp_z: float, open_w: float,
-    others: Sequence[tuple[float, float, float, float, float]], prefer: float, good: float,
+    others: Sequence[tuple[float, float, float, Profile]], prefer: float, good: float,
 ) -> tuple[float, float]:
     """The candidate yaw with the largest gripper clearance near `at` (clearances above `good` count
     alike); among equals the one needing the least wrist turn from `prefer` (mod pi)."""
-    near = [o for o in others if math.hypot(o[0] - at[0], o[1] - at[1]) < HAND_HALF_LENGTH + o[3] + CLEARANCE_CAP]
+    reach = HAND_HALF_LENGTH + CLEARANCE_CAP + 0.05
+    near = [o for o in others if math.hypot(o[0] - at[0], o[1] - at[1]) < reach]
     scored = []
     for yaw in cands:
         cl = gripper_clearance(yaw, at, grasp_z, open_w, near)
@@ -269,37 +309,37 @@ def _best_yaw(
 
 def gripper_clearance(
     yaw: float, at: tuple[float, float, float], grasp_z: float, open_w: float,
-    others: Sequence[tuple[float, float, float, float, float]],
+    others: Sequence[tuple[float, float, float, Profile]],
 ) -> float:
-    """Smallest horizontal gap (m) between the open gripper at its grasp pose and the objects `others`.
+    """Smallest horizontal gap (m) between the gripper at its grasp pose and the objects `others`.
 
-    The gripper is two finger boxes and the hand box (tool frame); each object is an upright
-    cylinder (x, y, z_base, radius, height). Boxes that are above an object's top do not count.
-    Negative means overlap.
+    The gripper is a few boxes (two fingers open to `open_w`, the tapered hand) in the tool frame;
+    each object (x, y, z_base, profile) is a stack of upright cylinders. Pairs that do not overlap in
+    height do not count. Negative means overlap; CLEARANCE_CAP when nothing is near.
     """
     tool_z = at[2] + grasp_z
     cu, su = math.cos(yaw), math.sin(yaw)
     half = open_w / 2
-    boxes = (  # (u0, u1, v half, z bottom relative to the tool)
-        (half, half + FINGER_THICKNESS, FINGER_HALF_WIDTH, FINGER_BOTTOM),
-        (-half - FINGER_THICKNESS, -half, FINGER_HALF_WIDTH, FINGER_BOTTOM),
-        (-HAND_HALF_LENGTH, HAND_HALF_LENGTH, HAND_HALF_WIDTH, HAND_BOTTOM),
-    )
+    boxes = []  # (u0, u1, v half, z0, z1) in the world's heights
+    for t, vh, z0, z1 in FINGER_BOXES:
+        boxes.append((half, half + t, vh, tool_z + z0, tool_z + z1))
+        boxes.append((-half - t, -half, vh, tool_z + z0, tool_z + z1))
+    for hl, vh, z0, z1 in HAND_BOXES:
+        boxes.append((-hl, hl, vh, tool_z + z0, tool_z + z1))
     best = CLEARANCE_CAP
-    for ox, oy, oz, r, h in others:
+    for ox, oy, oz, prof in others:
         dx, dy = ox - at[0], oy - at[1]
         u = dx * cu + dy * su
         v = -dx * su + dy * cu
-        top = oz + h
-        for u0, u1, vh, zb in boxes:
-            if top <= tool_z + zb:
-                continue
-            du = max(u0 - u, 0.0, u - u1)
-            dv = max(abs(v) - vh, 0.0)
-            d = math.hypot(du, dv) - r
-            if du == 0.0 and dv == 0.0:
-                d = -r - min(u - u0, u1 - u, vh - abs(v))
-            best = min(best, d)
+        for pz0, pz1, r in prof:
+            for u0, u1, vh, bz0, bz1 in boxes:
+                if oz + pz1 <= bz0 or oz + pz0 >= bz1:
+                    continue
+                du = max(u0 - u, 0.0, u - u1)
+                dv = max(abs(v) - vh, 0.0)
+                inside = du == 0.0 and dv == 0.0  # the object's axis is inside the box: depth counts
+                d = -r - min(u - u0, u1 - u, vh - abs(v)) if inside else math.hypot(du, dv) - r
+                best = min(best, d)
     return float(best)
 
 
