@@ -1,11 +1,12 @@
 """Find objects in an RGB-D frame: height above the background surfaces, top-view clustering, features, class.
 
-Steps: metric depth -> world height map; the background surface (table, board, tray floor, belt) is the
-grey opening of the height map with a window wider than any object, so anything narrow and high is an
-object; object pixels are back-projected and binned into an orthographic top-view grid, where leaning
-(perspective) silhouettes collapse onto their footprints; touching objects are split there by a distance
-transform and watershed; each object gets features (height percentiles, footprint, top-cap size, colour
-relative to the table) and a class from the calibrated references (`classify`).
+Steps: median-filtered metric depth -> world height map; the background surface (table, board, tray floor,
+belt) is the grey opening of the height map with a window wider than any object, so anything narrow and
+high is an object ("core"; lower pixels next to a core are its foot); object pixels are back-projected
+and binned into an orthographic top-view grid, where leaning (perspective) silhouettes collapse onto their
+footprints; touching cores are split there at the neck between distance-transform peaks; each object gets
+features (height percentiles, footprint, top-cap size and elongation, colour relative to the table) and a
+class from the calibrated references (`classify`).
 """
 
 from __future__ import annotations
@@ -42,8 +43,6 @@ class DetectParams:
     cap_depth: float = 0.006  # the top cap: points within this of the object's top
     base_band: float = 0.011  # points below this height belong to a piece's foot (chess bases are 8-9 mm)
     base_clearance: float = 0.16  # points this close to the arm's base axis (world origin) belong to the arm
-    x_range: tuple[float, float] = (-0.2, 1.0)  # top-view grid extent (world x)
-    y_range: tuple[float, float] = (-1.0, 1.0)
     classes: tuple[str, ...] | None = None  # restrict classification to these types (None: all calibrated)
     min_confidence: float = 0.9
     calibration: Calibration | None = field(default=None, repr=False)
@@ -66,7 +65,8 @@ class Detection:
 
     `cap_uv` / `cap_depth`: pixels of its top cap and their depths (what `locate` back-projects);
     `base_uv` / `base_depth`: the same for its foot (the lowest centimetre);
-    `support_z`: the surface it stands on; `partial`: it touches the image border or an occluder.
+    `support_z`: the surface it stands on; `partial`: it touches the image border (only partly visible);
+    `occluded`: it touches something too tall to be an object (the arm).
     """
 
     pixel: tuple[float, float]
@@ -106,13 +106,12 @@ class Detections:
 
 
 @lru_cache(maxsize=8)
-def _rays(spec: CameraSpec) -> tuple[np.ndarray, np.ndarray]:
-    """Per-pixel world z-component of the unit-depth ray (H x W float32) and the pixel grid, for a camera."""
+def _ray_z(spec: CameraSpec) -> np.ndarray:
+    """Per-pixel world z-component of the unit-depth viewing ray (H x W float32) of a camera."""
     k = spec.intrinsics()
     r = spec.pose()[:3, :3]
     vv, uu = np.mgrid[0 : spec.height, 0 : spec.width].astype(np.float32)
-    rz = (r[2, 0] * (uu - k[0, 2]) / k[0, 0] + r[2, 1] * (vv - k[1, 2]) / k[1, 1] + r[2, 2]).astype(np.float32)
-    return rz, np.stack([uu, vv], axis=-1)
+    return (r[2, 0] * (uu - k[0, 2]) / k[0, 0] + r[2, 1] * (vv - k[1, 2]) / k[1, 1] + r[2, 2]).astype(np.float32)
 
 
 def _pixel_size(spec: CameraSpec) -> float:
@@ -123,7 +122,7 @@ def _pixel_size(spec: CameraSpec) -> float:
 
 def height_map(frame: Frame, depth: np.ndarray | None = None) -> np.ndarray:
     """World z of every pixel (H x W float32), from the frame's depth or the given (filtered) depth."""
-    rz, _ = _rays(frame.spec)
+    rz = _ray_z(frame.spec)
     return (np.float32(frame.pose[2, 3]) + (frame.depth if depth is None else depth) * rz).astype(np.float32)
 
 
@@ -178,8 +177,8 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
         if uu.size == 0:
             return Detections((), (w, h), table_b)
     # top-view grid over the points' bounding box
-    ix = np.floor((pts[:, 0] - p.x_range[0]) / p.cell).astype(np.int64)
-    iy = np.floor((pts[:, 1] - p.y_range[0]) / p.cell).astype(np.int64)
+    ix = np.floor(pts[:, 0] / p.cell).astype(np.int64)
+    iy = np.floor(pts[:, 1] / p.cell).astype(np.int64)
     cx, cy = ix - ix.min() + 3, iy - iy.min() + 3
     shape = (int(cx.max()) + 4, int(cy.max()) + 4)
     # objects are the cores (points high above their support) in the top view, split where they touch;
@@ -209,7 +208,7 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
     if not keep.any():
         return Detections((), (w, h), table_b)
     lab, uu, vv, d, pts = lab[keep], uu[keep], vv[keep], d[keep], pts[keep]
-    ix, iy = ix[keep], iy[keep]
+    ix, iy = cx[keep], cy[keep]  # non-negative top-view cell indices
     order = np.lexsort((pts[:, 2], lab))
     lab, uu, vv, d, pts, ix, iy = lab[order], uu[order], vv[order], d[order], pts[order], ix[order], iy[order]
     ids, starts, counts = np.unique(lab, return_index=True, return_counts=True)

@@ -1,8 +1,10 @@
-"""From detections to typed world positions: back-project each object's top cap and take its centre.
+"""From detections to typed world positions: back-project pixels with their depth and find each base centre.
 
-The top cap of an upright object (flat top of a cube or prism, crown of a revolved piece) lies right
-above the centre of its base, so its back-projected centroid gives the base centre on the table without
-a perspective bias, whatever the object's height or distance from the image centre.
+The top cap of an upright object (flat top of a cube or prism, crown of a revolved piece) lies above the
+centre of its base, so its back-projected centroid is the base centre up to a small perspective bias
+(the cap's near side shows more than its far side); for shapes whose top is off-centre (the knight) the
+rim of the foot is fitted with a circle of the calibrated radius instead. The calibration chooses the
+method per shape and measures the remaining bias, proportional to the offset from the camera's nadir.
 """
 
 from __future__ import annotations
@@ -129,10 +131,11 @@ def correct_centre(raw: np.ndarray, model: CentreModel | None, camera: CameraSpe
     return raw - model.radial * (raw - np.asarray(camera.eye[:2], float))
 
 
-def centre_xy(det: Detection, camera: CameraSpec, cal: Calibration | None, label: str | None) -> np.ndarray:
+def centre_xy(det: Detection, camera: CameraSpec, cal: Calibration | None, label: str | None,
+              cap: np.ndarray | None = None) -> np.ndarray:
     """The base centre of one detection: top-cap centroid or foot-circle fit, as calibrated for its type,
     less the calibrated perspective bias along the line from the camera's nadir."""
-    cap = object_centre(det, camera)[:2]
+    cap = object_centre(det, camera)[:2] if cap is None else cap
     model = centre_model(cal, label)
     raw = cap
     if model is not None and model.method == "base" and model.radius > 0:
@@ -165,11 +168,7 @@ def locate(detections: Detections, camera: CameraSpec, calibration: Calibration 
     caps = _cap_centroids(detections.items, camera)
     for det, cap in zip(detections.items, caps, strict=True):
         cls = det.classification
-        model = centre_model(cal, cls.label)
-        raw = cap
-        if model is not None and model.method == "base" and model.radius > 0:
-            raw = fit_base_circle(base_points(det, camera), model.radius, cap)
-        c = correct_centre(raw, model, camera)
+        c = centre_xy(det, camera, cal, cls.label, cap)
         xy = (float(c[0]), float(c[1]))
         if cls.label is None or det.partial:
             reason = "partly outside the image" if det.partial else (cls.reason or "unclassified")
