@@ -146,7 +146,7 @@ def render(
     )
     rgb = np.asarray(rgba, dtype=np.uint8).reshape(spec.height, spec.width, 4)[:, :, :3]
     depth = linearize_depth(np.asarray(zbuf, dtype=np.float32).reshape(spec.height, spec.width), spec.near, spec.far)
-    if noise.active:
+    if noise.active and rng is not None:
         if noise.depth_sigma > 0:
             depth = (depth + rng.normal(0.0, noise.depth_sigma, depth.shape)).astype(np.float32)
         if noise.rgb_sigma > 0:
