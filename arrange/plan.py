@@ -206,11 +206,12 @@ def make_plan(
         if symmetric:
             cands = [math.pi * j / prm.yaw_candidates for j in range(prm.yaw_candidates)]
         else:
-            cands = [obj_yaw + 0.5 * math.pi * j for j in range(2)]
+            period = float(getattr(kd, "yaw_period", 0.0) or 0.5 * math.pi)
+            cands = [obj_yaw + period * j for j in range(max(1, math.ceil(math.pi / period - 1e-9)))]
         gz = grasp_height(kd, prm)
         pick_yaw, pick_cl = _best_yaw(cands, pick, gz, open_w, others, yaw_now, prm.good_clearance)
-        # objects that are not round keep their faces square to the slot: turn by multiples of 90 degrees
-        place_cands = cands if symmetric else [pick_yaw - obj_yaw + 0.5 * math.pi * j for j in range(2)]
+        # objects that are not round end square to the slot: the wrist turns them by whole periods
+        place_cands = cands if symmetric else [pick_yaw - obj_yaw + c - obj_yaw for c in cands]
         place_yaw, place_cl = _best_yaw(place_cands, place, gz, release_w, others, pick_yaw, prm.good_clearance)
         yaw_now = place_yaw
         steps.append(PickPlace(
