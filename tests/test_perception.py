@@ -297,6 +297,19 @@ def test_problem_from_pieces_errors_name_the_cause() -> None:
         problem_from_pieces(spec, Pieces((_piece("red_cube", (0.3, 0.4), 0.0),)))
 
 
+def test_problem_from_pieces_with_a_selector_for_surplus_pieces() -> None:
+    """With the whole set scattered and a two-king target, a selector keeps one piece per target square."""
+    from arrange.scenes.chess import select_needed
+
+    sc = SCENES["chess"]
+    spec = sc.sample(np.random.default_rng(1), sc.config(target_fen="4k3/8/8/8/8/8/8/4K3"))
+    many = Pieces((_piece("wk", (0.3, 0.4), 0.0), _piece("bk", (0.3, -0.4), 0.0), _piece("wp", (0.2, 0.5), 0.0)))
+    with pytest.raises(PerceptionError, match="wp but 0 free"):
+        problem_from_pieces(spec, many)
+    pp = problem_from_pieces(spec, many, select=select_needed)
+    assert sorted(p.type for p in pp.items) == ["bk", "wk"]
+
+
 def test_perception_does_not_load_the_simulator() -> None:
     """Importing the perception package (and the camera model) does not import pybullet."""
     code = ("import sys, arrange.perception, arrange.perception.state, arrange.sim.camera_model; "

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -128,13 +128,19 @@ class PerceivedProblem:
     already_placed: tuple[str, ...]  # slots that already hold an object of their type (left out)
 
 
+Selector = Callable[[Any, list[tuple[float, float]], list[str]], list[int]]
+
+
 def problem_from_pieces(spec: SceneSpec, pieces: Pieces, section: int = 0, skip_placed: bool = True,
-                        region: tuple[tuple[float, float], tuple[float, float]] | None = None) -> PerceivedProblem:
+                        region: tuple[tuple[float, float], tuple[float, float]] | None = None,
+                        select: Selector | None = None) -> PerceivedProblem:
     """The problem for a plan: perceived pieces are the items, free slots the placeholders.
 
     Pieces already standing in a slot of their type (and those slots) are left out when `skip_placed`;
     `region` ((x0, x1), (y0, y1)) keeps only pieces inside it (the conveyor's pick window; unknown
-    blobs farther than 3 cm outside it are ignored). Raises PerceptionError naming the cause when a
+    blobs farther than 3 cm outside it are ignored). `select(spec, item_xy, item_types) -> indices` picks
+    the items to move when there are more than slots (e.g. `arrange.scenes.chess.select_needed` for a
+    partial target with the whole set scattered). Raises PerceptionError naming the cause when a
     plan cannot be made: unknown objects, a type the scene does not have, or more pieces of a type
     than free slots for it.
     """
@@ -161,6 +167,9 @@ def problem_from_pieces(spec: SceneSpec, pieces: Pieces, section: int = 0, skip_
             continue
         items.append(p)
     free = [k for k in range(len(slots)) if k not in placed_slots]
+    if select is not None and items:
+        keep = select(spec, [p.xy for p in items], [p.type for p in items])
+        items = [items[k] for k in sorted(set(keep))]
     need = Counter(p.type for p in items)
     have = Counter(slots[k].type for k in free)
     short = {t: (n, have.get(t, 0)) for t, n in need.items() if n > have.get(t, 0)}
