@@ -49,11 +49,18 @@ def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
 
         tour, _, stats = shaking_tour(problem, params.max_orders, params.prune)
         return _finish(problem, tour, "optimal", -math.inf, t0, method, stats=stats)
+    if method == "heuristic":
+        from arrange.solver.heuristic import heuristic_tour
+
+        tour = heuristic_tour(problem, seed=params.seed, time_limit=params.time_limit)
+        return _finish(problem, tour, "feasible", -math.inf, t0, method, "heuristic: no bound")
     if method in ("mip", "pulp"):
-        from arrange.solver.greedy import greedy_tour
+        from arrange.solver.heuristic import heuristic_tour
 
         deadline = None if params.time_limit is None else t0 + params.time_limit
-        start = greedy_tour(problem) if params.warm_start else None
+        # a short local search gives the upper bound and the MIP start
+        budget = None if params.time_limit is None else 0.2 * params.time_limit
+        start = heuristic_tour(problem, seed=params.seed, time_limit=budget) if params.warm_start else None
         if method == "mip":
             from arrange.solver.mip import solve_arc_model
         else:

@@ -10,6 +10,8 @@ with the bound HiGHS reports.
 from __future__ import annotations
 
 import math
+import os
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -18,7 +20,7 @@ import numpy as np
 
 from arrange.problem import Problem
 from arrange.solver.check import check
-from arrange.solver.model import ArcModel, Rows, make_rows
+from arrange.solver.model import ArcModel, Rows, make_rows, simple_bound
 from arrange.solver.types import SolveParams, Tour
 
 MS = highspy.HighsModelStatus
@@ -35,6 +37,20 @@ class CutLoopResult:
     proven: bool
     message: str = ""
     stats: dict[str, float] = field(default_factory=dict)
+
+
+def new_highs() -> highspy.Highs:
+    """A Highs instance; its one-time banner goes to /dev/null, not into a caller's stdout (e.g. JSON)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            h = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return h
 
 
 def _options(h: highspy.Highs, params: SolveParams) -> None:
@@ -64,7 +80,7 @@ def solve_arc_model(
 ) -> CutLoopResult:
     """Solve to proven optimality (or until `deadline`, a `time.perf_counter()` value)."""
     model = ArcModel(problem)
-    h = highspy.Highs()
+    h = new_highs()
     _options(h, params)
     inf = highspy.kHighsInf
     na = model.n_arcs
@@ -74,7 +90,7 @@ def solve_arc_model(
 
     best_tour = incumbent
     best_cost = check(problem, incumbent).cost if incumbent is not None else math.inf
-    bound = -math.inf
+    bound = simple_bound(problem)
     stats = {"arcs": float(na), "cuts": 0.0, "lp_rounds": 0.0, "mip_solves": 0.0, "mip_nodes": 0.0}
 
     def remaining() -> float | None:
@@ -87,6 +103,7 @@ def solve_arc_model(
         stats["cuts"] += len(sets)
 
     # LP rounds: tighten the relaxation before branching
+    lp_value = -math.inf
     for _ in range(max_lp_rounds):
         left = remaining()
         if left is not None and left <= 0:
@@ -98,12 +115,21 @@ def solve_arc_model(
             break
         stats["lp_rounds"] += 1
         x = np.asarray(h.getSolution().col_value)
-        bound = max(bound, h.getInfo().objective_function_value)
+        lp_value = float(h.getInfo().objective_function_value)
+        bound = max(bound, lp_value)
         sets = model.separate_fractional(x)
         if not sets:
             break
         add_cuts(sets)
 
+    # reduced-cost fixing: an arc whose reduced cost exceeds the gap between the incumbent and the
+    # LP bound cannot be in any tour at least as good as the incumbent
+    if best_tour is not None and h.getModelStatus() == MS.kOptimal and stats["lp_rounds"] > 0:
+        rc = np.asarray(h.getSolution().col_dual)
+        off = np.flatnonzero(rc > (best_cost - lp_value) + 1e-7 * max(1.0, best_cost))
+        if len(off):
+            h.changeColsBounds(len(off), off.astype(np.int32), np.zeros(len(off)), np.zeros(len(off)))
+        stats["fixed_arcs"] = float(len(off))
     h.changeColsIntegrality(na, np.arange(na, dtype=np.int32), np.full(na, highspy.HighsVarType.kInteger))
     message = ""
     proven = False
@@ -115,7 +141,6 @@ def solve_arc_model(
         if left is not None:
             h.setOptionValue("time_limit", max(left, 1e-3))
         if best_tour is not None:
-            h.setSolution(highspy.HighsSolution())  # clear an earlier start
             sol = highspy.HighsSolution()
             sol.col_value = model.tour_to_x(best_tour).tolist()
             sol.value_valid = True

@@ -16,7 +16,7 @@ import pulp
 from arrange.problem import Problem
 from arrange.solver.check import check
 from arrange.solver.mip import CutLoopResult
-from arrange.solver.model import ArcModel
+from arrange.solver.model import ArcModel, simple_bound
 from arrange.solver.types import SolveParams, SolverError, Tour
 
 ALIASES = {
@@ -110,7 +110,7 @@ def solve_arc_model(
 
     best_tour = incumbent
     best_cost = check(problem, incumbent).cost if incumbent is not None else math.inf
-    bound = -math.inf
+    bound = simple_bound(problem)
     for _ in range(max_lp_rounds):
         left = remaining()
         if left is not None and left <= 0:
@@ -144,8 +144,9 @@ def solve_arc_model(
         hit_limit = left is not None and took >= 0.95 * left
         finished = lp.sol_status == pulp.LpSolutionOptimal and not hit_limit
         xv = values()
-        tour = model.x_to_tour(xv) if lp.sol_status in (pulp.LpSolutionOptimal, pulp.LpSolutionIntegerFeasible) else None
-        if tour is None and lp.sol_status in (pulp.LpSolutionOptimal, pulp.LpSolutionIntegerFeasible):
+        has_x = lp.sol_status in (pulp.LpSolutionOptimal, pulp.LpSolutionIntegerFeasible)
+        tour = model.x_to_tour(xv) if has_x else None
+        if tour is None and has_x:
             sets = model.components(xv)
             if sets:
                 add_cuts(sets)

@@ -1,0 +1,82 @@
+"""The command line: `arrange solve` output, JSON answer and exit codes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from arrange.cli import main
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "arrange.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_solve_json_is_clean_and_optimal(data_dir: Path):
+    """--json prints exactly one JSON document (no solver banner) with the optimal cost; exit 0."""
+    f = data_dir / "typed" / "tiny" / "tiny_03.json"
+    r = run("solve", str(f), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    ref = json.loads(f.read_text())["reference"]["optimal_cost"]
+    assert d["status"] == "optimal" and d["method"] == "mip" and abs(d["cost"] - ref) < 1e-6
+
+
+def test_solve_table(data_dir: Path, capsys: pytest.CaptureFixture[str]):
+    """The default output is a table with one row per move and a status line."""
+    f = data_dir / "typed" / "packing" / "packing_03.json"
+    assert main(["solve", str(f), "--method", "greedy"]) == 0
+    out = capsys.readouterr().out
+    n_items = len(json.loads(f.read_text())["items"])
+    assert "status feasible" in out and "method greedy" in out
+    assert sum(1 for line in out.splitlines() if line.strip()[:1].isdigit()) == n_items
+
+
+def test_solve_author_csv(data_dir: Path, capsys: pytest.CaptureFixture[str]):
+    """A study CSV with --experiment solves that experiment."""
+    f = data_dir / "author_jra" / "experimental_n_32_ic_data.csv"
+    assert main(["solve", str(f), "--experiment", "1003", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["status"] == "optimal" and len(d["tour"]) == 32
+
+
+@pytest.mark.parametrize("method", ["pulp", "shaking", "heuristic"])
+def test_solve_methods(data_dir: Path, method: str, capsys: pytest.CaptureFixture[str]):
+    """Every method can be chosen on the command line."""
+    f = data_dir / "typed" / "tiny" / "tiny_09.json"
+    assert main(["solve", str(f), "--method", method, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["method"] == method and len(d["tour"]) == len(json.loads(f.read_text())["items"])
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["solve", "/nonexistent/p.json"], "cannot read"),
+        (["solve", "{csv}"], "choose one with --experiment"),
+        (["solve", "{csv}", "--experiment", "5"], "Experiment 5 not in file"),
+        (["solve", "{tiny}", "--time-limit", "-3"], "positive number of seconds"),
+        (["solve", "{tiny}", "--method", "nope"], "invalid choice"),
+        (["solve", "{chess}", "--method", "shaking"], "exceed the limit"),
+        (["solve", "{tiny}", "--method", "pulp", "--solver", "NOPE"], "NOPE"),
+        (["solve", "{bad}"], "unknown format version"),
+    ],
+)
+def test_bad_input_exits_2(data_dir: Path, tmp_path: Path, args: list[str], words: str,
+                           capsys: pytest.CaptureFixture[str]):
+    """Bad input: a clear message on stderr naming the problem, exit code 2, nothing on stdout."""
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "arrange-problem/9", "start": [0, 0], "items": [], "placeholders": []}')
+    subs = {"{csv}": str(data_dir / "author_jra" / "experimental_n_32_ic_data.csv"),
+            "{tiny}": str(data_dir / "typed" / "tiny" / "tiny_01.json"),
+            "{chess}": str(data_dir / "typed" / "chess" / "chess_01.json"), "{bad}": str(bad)}
+    argv = [subs.get(a, a) for a in args]
+    with pytest.raises(SystemExit) as e:
+        raise SystemExit(main(argv))
+    assert e.value.code == 2
+    cap = capsys.readouterr()
+    assert words in cap.err and cap.out == ""
