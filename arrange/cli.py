@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("solve", help="solve an arrange-problem/1 file (or one experiment of the study's CSV)")
     s.add_argument("file", help="problem file: .json (arrange-problem/1) or .csv (with --experiment)")
     s.add_argument("--method", choices=METHODS, default="mip", help="solver (default: mip, exact with HiGHS)")
-    s.add_argument("--solver", default="CBC", help="for --method pulp: PuLP solver name (CBC, HiGHS, GUROBI, CPLEX, ...)")
+    s.add_argument("--solver", default="CBC", help="with --method pulp: the PuLP solver (CBC, HiGHS, GUROBI, ...)")
     s.add_argument("--time-limit", type=_positive_float, default=None, metavar="S", help="stop after S seconds")
     s.add_argument("--gap", type=_gap, default=0.0, help="relative gap at which to stop (default 0: prove optimality)")
     s.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of the solver (default 0)")
