@@ -1,11 +1,15 @@
-"""Iterated local search for any variant: a good tour fast, for large problems and as the MIP's start.
+"""Iterated local search for every variant: a short tour fast, for large problems and as the MIP's start.
 
-Start from the greedy tour with its placeholders re-chosen by assignment, descend
-with 2-opt, Or-opt and spare-placeholder swaps on the alternating sequence
-(`localsearch.Engine`), then repeat: perturb by a double bridge inside one
-section block, descend, keep the result if it is not longer. Every few rounds
-the placeholders are re-chosen for the current item order. The run is bounded
-by its round count; `time_limit` is an optional cap on top.
+Start from the greedy tour (or a given one) with its placeholders re-chosen by a
+linear assignment for its item order, then descend on the alternating sequence
+(`localsearch`): node 2-opt, Or-opt of short even segments (both orientations),
+reversal of runs of whole pairs, and placeholder swaps (a spare for a used one,
+or two items of a type trading places). Then repeat a bounded number of rounds:
+kick (a double bridge of two adjacent runs of pairs inside one section block,
+or, where types, spares or sections leave the assignment open, a random
+placeholder re-choice), descend, keep the round if the tour is not longer.
+Finally the best tour is re-assigned and polished once more. Rounds are counted,
+so a seed fixes the result; `time_limit` is an optional wall-time cap on top.
 """
 
 from __future__ import annotations
@@ -27,7 +31,8 @@ from arrange.solver.types import Solution, SolverError, Tour
 class HeuristicParams:
     """Tunables of the iterated local search.
 
-    rounds: perturbation rounds (None: `rounds_per_item` times the item count, at least `min_rounds`);
+    rounds: perturbation rounds (None: `rounds_scale` * n * n / 100 for n items, clamped to
+    `min_rounds`..`max_rounds`: larger problems need more rounds per item to reach the same gap);
     neighbours: candidate list length; max_bridge: longest run of pairs moved by one kick;
     reassign_every: rounds between placeholder re-assignments (0: only at the start and end);
     max_reassign_n: largest item count for which the assignment is used;
@@ -38,13 +43,14 @@ class HeuristicParams:
     """
 
     rounds: int | None = None
-    rounds_per_item: float = 10.0
+    rounds_scale: float = 12.0
     min_rounds: int = 1000
+    max_rounds: int = 60_000
     neighbours: int = 8
     max_bridge: int = 30
-    or_len: int = 3
+    or_len: int = 2
     reassign_every: int = 0
-    max_reassign_n: int = 800
+    max_reassign_n: int = 2500
     chunk: int = 256
     place_kicks: int = 500
     accept_ppm: float = 0.0
@@ -56,8 +62,10 @@ class HeuristicParams:
             raise ValueError(f"rounds: expected a non-negative integer or None, got {self.rounds!r}")
         if self.min_rounds < 0:
             raise ValueError(f"min_rounds: expected a non-negative integer, got {self.min_rounds!r}")
-        if not self.rounds_per_item >= 0:
-            raise ValueError(f"rounds_per_item: expected >= 0, got {self.rounds_per_item!r}")
+        if self.max_rounds < self.min_rounds:
+            raise ValueError(f"max_rounds: expected >= min_rounds ({self.min_rounds}), got {self.max_rounds!r}")
+        if not self.rounds_scale >= 0:
+            raise ValueError(f"rounds_scale: expected >= 0, got {self.rounds_scale!r}")
         if self.neighbours < 1:
             raise ValueError(f"neighbours: expected at least 1, got {self.neighbours!r}")
         if self.max_bridge < 1:
@@ -78,7 +86,8 @@ class HeuristicParams:
     def round_count(self, n_items: int) -> int:
         if self.rounds is not None:
             return self.rounds
-        return max(self.min_rounds, int(round(self.rounds_per_item * n_items)))
+        want = int(round(self.rounds_scale * n_items * n_items / 100.0))
+        return min(self.max_rounds, max(self.min_rounds, want))
 
 
 def _polish(eng: Engine, params: HeuristicParams, reassign: bool) -> None:
