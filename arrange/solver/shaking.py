@@ -19,6 +19,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment, linprog
 
 from arrange.problem import Problem
+from arrange.solver.greedy import greedy_tour
 from arrange.solver.types import Move, SolverError, Tour
 
 BIG = 1e9
@@ -114,7 +115,8 @@ def _pruned(problem: Problem, costs: _Costs, count: int) -> tuple[Tour, float, d
     succ_min = np.full((n, emp.shape[0]), BIG)
     for i in range(n):
         succ_min[i] = costs.carry[i] + emp[:, allowed[i]].min(axis=1)
-    u = _prices(costs, np.minimum(succ_min, BIG))
+    init = np.array([mv.item for mv in greedy_tour(problem)], dtype=np.int64)
+    u = _prices(costs, np.minimum(_order_rows(costs, init), BIG))
     # M[i, j] = min_p carry(i, p) + empty(p, j) + u_p ; R[i] = min over allowed successors
     pair = costs.carry[:, :, None] + emp[None, :, :] + u[None, :, None]  # (n, m, n+1)
     mm = pair.min(axis=1)
@@ -123,7 +125,6 @@ def _pruned(problem: Problem, costs: _Costs, count: int) -> tuple[Tour, float, d
     usum = float(u.sum())
     dsi = costs.dsi
 
-    init = _greedy_order(costs, mm)
     best_cost, best_cols = costs.assign(init)
     best_order = init
     nodes = 0
@@ -167,14 +168,11 @@ def _pruned(problem: Problem, costs: _Costs, count: int) -> tuple[Tour, float, d
     return tour, best_cost, {"orders": float(count), "assignments": float(assignments), "nodes": float(nodes)}
 
 
-def _greedy_order(costs: _Costs, mm: np.ndarray) -> np.ndarray:
-    """A nearest-neighbour order (by the pair table) as the first incumbent."""
-    order: list[int] = []
-    for g in costs.groups:
-        left = set(g.tolist())
-        while left:
-            last = order[-1] if order else -1
-            j = min(left, key=lambda x: (costs.dsi[x] if last < 0 else mm[last, x], x))
-            order.append(j)
-            left.discard(j)
-    return np.array(order, dtype=np.int64)
+def _order_rows(costs: _Costs, order: np.ndarray) -> np.ndarray:
+    """The assignment rows of a fixed order, re-indexed by item: row i = d(i, p) + d(p, successor of i)."""
+    nxt = np.empty_like(order)
+    nxt[:-1] = order[1:]
+    nxt[-1] = costs.n
+    rows = np.empty_like(costs.carry)
+    rows[order] = costs.carry[order] + costs.empty[:, nxt].T
+    return rows
