@@ -25,8 +25,8 @@ class ExecuteParams:
     """Tunables of execution: speeds (m/s), grasp checks, retries and small offsets (m)."""
 
     transit_speed: float = 0.9  # empty and carrying moves at travel height
-    approach_speed: float = 0.5  # descending to grip and lifting
-    place_speed: float = 0.35  # lowering onto the slot
+    approach_speed: float = 0.6  # descending to grip and lifting
+    place_speed: float = 0.45  # lowering onto the slot
     retreat_speed: float = 0.8
     place_gap: float = 0.002  # m, object base above the slot surface when released
     hold_fraction: float = 0.5  # held if the finger gap stays above this fraction of the expected width
@@ -35,6 +35,10 @@ class ExecuteParams:
     max_attempts: int = 3  # grasp attempts per step
     grip_settle_steps: int = 6  # steps to let the squeeze build before lifting
     release_settle_steps: int = 4
+    release_tolerance: float = 0.003  # m, the gap must come this close to the release width
+    flat_without_anchor: bool = True  # grip flat faces without friction anchors (less locking, more creep)
+    release_retries: int = 3  # attempts to free fingers locked on the object
+    release_wiggle: float = 0.08  # rad, wrist turn used to break a locked contact
     final_settle_steps: int = 30  # after the last step, before returning
 
     def __post_init__(self) -> None:
@@ -42,13 +46,13 @@ class ExecuteParams:
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a positive number, got {v!r}")
-        for name in ("place_gap", "min_hold_gap", "slip_tolerance"):
+        for name in ("place_gap", "min_hold_gap", "slip_tolerance", "release_tolerance", "release_wiggle"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")
         if not (isinstance(self.max_attempts, int) and 1 <= self.max_attempts <= 10):
             raise ValueError(f"max_attempts: expected an integer in 1..10, got {self.max_attempts!r}")
-        for name in ("grip_settle_steps", "release_settle_steps", "final_settle_steps"):
+        for name in ("grip_settle_steps", "release_settle_steps", "final_settle_steps", "release_retries"):
             v = getattr(self, name)
             if not (isinstance(v, int) and 0 <= v <= 10000):
                 raise ValueError(f"{name}: expected an integer in 0..10000, got {v!r}")
@@ -159,7 +163,8 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         r = tally.add(arm.move_line((px, py, grip_z), yaw, speed=prm.approach_speed))
         if r.ik_failures:
             return log("ik_failure", attempts, f"no IK at the grasp pose {st.pick[:2]} z={grip_z:.3f}")
-        g = arm.grip(0.0, min_steps=prm.grip_settle_steps)
+        # friction anchors stop round objects creeping in the grip; on flat faces they can lock the pads
+        g = arm.grip(0.0, min_steps=prm.grip_settle_steps, anchor=not (st.flat_faces and prm.flat_without_anchor))
         grip_gap = g.gap
         if not _held(grip_gap, st, prm):
             arm.grip(st.open_width)
@@ -175,7 +180,7 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         return log("reached", attempts, "the grasp did not hold after lifting")
 
     # carry over to the slot and check the object is still between the fingers
-    r = tally.add(arm.move_line((qx, qy, travel), st.place_yaw, speed=prm.transit_speed, arc=True))
+    r = tally.add(arm.move_line((qx, qy, travel), st.place_yaw, speed=prm.transit_speed, settle=False, arc=True))
     carry_gap = arm.finger_gap()
     if r.ik_failures:  # put the object back where it was and report
         tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))
@@ -193,6 +198,28 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         arm.grip(st.release_width)
         tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed))
         return log("dropped", attempts, "the finger gap closed while lowering")
-    arm.grip(st.release_width, min_steps=prm.release_settle_steps)
+    if not _release(arm, st, prm, tally):
+        return log("grasped", attempts, "the fingers did not let go at the slot")
     tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed, settle=False))
     return log("placed", attempts)
+
+
+def _release(arm: Arm, st: PickPlace, prm: ExecuteParams, tally: _Tally) -> bool:
+    """Open the fingers and check, by the finger gap alone, that they really opened.
+
+    A face-to-face contact can lock the pads on the object; then the fingers open fully and,
+    if still stuck, the wrist turns a little to and fro to break the contact (a bounded number of times).
+    """
+    g = arm.grip(st.release_width, min_steps=prm.release_settle_steps)
+    if g.gap >= st.release_width - prm.release_tolerance:
+        return True
+    for k in range(prm.release_retries):
+        # squeeze again without friction anchors (fresh contacts), then open
+        arm.grip(0.0, min_steps=prm.grip_settle_steps, anchor=False)
+        g = arm.grip(min(0.08, st.open_width + 0.01), min_steps=prm.release_settle_steps, anchor=False)
+        if g.gap >= st.release_width - prm.release_tolerance:
+            return True
+        x, y, z = (float(v) for v in arm.tool_pos())
+        turn = prm.release_wiggle * (1 if k % 2 == 0 else -1)
+        tally.add(arm.move_line((x, y, z), arm.yaw + turn, speed=prm.place_speed))
+    return arm.finger_gap() >= st.release_width - prm.release_tolerance

@@ -90,6 +90,7 @@ class PickPlace:
     place_clearance: float
     slot: str = ""
     travel_z: float = 0.0  # tool height for moving to this pick and carrying this object over the scene
+    flat_faces: bool = False  # the fingers meet flat faces (not a solid of revolution)
 
     @property
     def yaw(self) -> float:
@@ -211,8 +212,18 @@ def make_plan(
         gz = grasp_height(kd, prm)
         pick_yaw, pick_cl = _best_yaw(cands, pick, gz, open_w, others, yaw_now, prm.good_clearance)
         # objects that are not round end square to the slot: the wrist turns them by whole periods
-        place_cands = cands if symmetric else [pick_yaw - obj_yaw + c - obj_yaw for c in cands]
-        place_yaw, place_cl = _best_yaw(place_cands, place, gz, release_w, others, pick_yaw, prm.good_clearance)
+        any_yaw = [math.pi * j / prm.yaw_candidates for j in range(prm.yaw_candidates)]
+        if symmetric:
+            place_yaw, place_cl = _best_yaw(any_yaw, place, gz, release_w, others, pick_yaw, prm.good_clearance)
+        else:
+            # prefer ending square to the slot (the wrist turns the object by whole periods); where the
+            # neighbours leave no room for that, any yaw will do: every object fits its slot at any yaw
+            square = [pick_yaw - obj_yaw + c - obj_yaw for c in cands]
+            place_yaw, place_cl = _best_yaw(square, place, gz, release_w, others, pick_yaw, prm.good_clearance)
+            if place_cl < prm.good_clearance:
+                alt_yaw, alt_cl = _best_yaw(any_yaw, place, gz, release_w, others, pick_yaw, prm.good_clearance)
+                if alt_cl > place_cl + 1e-9:
+                    place_yaw, place_cl = alt_yaw, alt_cl
         yaw_now = place_yaw
         steps.append(PickPlace(
             index=k, item=mv.item, placeholder=mv.placeholder, type=it.type, section=it.section,
@@ -222,6 +233,7 @@ def make_plan(
             place_yaw=_wrap_half(place_yaw), pick_clearance=pick_cl, place_clearance=place_cl,
             slot=str(getattr(slot, "name", "")),
             travel_z=float(max(empty_z, surf + gz + tallest + prm.travel_margin)),
+            flat_faces=not symmetric,
         ))
         standing[("slot", mv.placeholder)] = (place[0], place[1], place[2], profiles[it.type])
     start = (float(problem.start[0]), float(problem.start[1]), max(prm.rest_z, travel_z))

@@ -58,6 +58,8 @@ class ArmParams:
     finger_friction: float = 1.2
     finger_spinning_friction: float = 0.1
     finger_rolling_friction: float = 0.0001
+    finger_friction_anchor: bool = False  # anchors at start (see anchor_while_holding)
+    anchor_while_holding: bool = True  # friction anchors on while gripping, off while opening
     finger_stiffness: float = 1e6  # N/m, contact stiffness of the finger pads (the URDF's soft 3e4 lets
     finger_damping: float = 1e3  # pads sink in and makes many contact points, which is slow and sloppy)
     grip_steps: int = 60  # steps allowed for the fingers to close or open
@@ -191,6 +193,11 @@ class Chain:
         self._post = acc
         self._axis_arr = np.array(self._axes)
         self._rev = np.array([kd != "prismatic" for kd in self._kinds])
+        # all joints revolute about their local z (the Panda): a pure-Python path is much faster
+        self._z_only = all(k == "revolute" for k in self._kinds) and all(
+            abs(a[0]) < 1e-12 and abs(a[1]) < 1e-12 and abs(a[2] - 1.0) < 1e-12 for a in self._axes)
+        self._pre_py = [(m[:3, :3].tolist(), m[:3, 3].tolist()) for m in self._pre]
+        self._post_py = (self._post[:3, :3].tolist(), self._post[:3, 3].tolist())
 
     def _motion(self, k: int, v: float) -> np.ndarray:
         if self._kinds[k] == "prismatic":
@@ -215,8 +222,35 @@ class Chain:
             T = T @ self._pre[k] @ self._motion(k, float(q[k]))
         return T @ self._post
 
+    def _jacobian_z(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`jacobian` for chains of z-axis revolute joints, in plain floats (no small-array overhead)."""
+        R = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        t = [0.0, 0.0, 0.0]
+        axes, origins = [], []
+        for k in range(self.n_moving):
+            Rp, tp = self._pre_py[k]
+            t = [t[i] + R[i][0] * tp[0] + R[i][1] * tp[1] + R[i][2] * tp[2] for i in range(3)]
+            R = [[R[i][0] * Rp[0][j] + R[i][1] * Rp[1][j] + R[i][2] * Rp[2][j] for j in range(3)] for i in range(3)]
+            axes.append((R[0][2], R[1][2], R[2][2]))
+            origins.append(t)
+            c, s = math.cos(q[k]), math.sin(q[k])
+            R = [[r[0] * c + r[1] * s, -r[0] * s + r[1] * c, r[2]] for r in R]
+        Rp, tp = self._post_py
+        t = [t[i] + R[i][0] * tp[0] + R[i][1] * tp[1] + R[i][2] * tp[2] for i in range(3)]
+        R = [[R[i][0] * Rp[0][j] + R[i][1] * Rp[1][j] + R[i][2] * Rp[2][j] for j in range(3)] for i in range(3)]
+        cols = []
+        for (ax, ay, az), o in zip(axes, origins, strict=True):
+            dx, dy, dz = t[0] - o[0], t[1] - o[1], t[2] - o[2]
+            cols.append((ay * dz - az * dy, az * dx - ax * dz, ax * dy - ay * dx, ax, ay, az))
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = t
+        return T, np.array(cols).T
+
     def jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tip pose and the 6 x n geometric Jacobian (linear rows first) of the chain."""
+        if self._z_only:
+            return self._jacobian_z(q)
         n = self.n_moving
         R = np.empty((n, 3, 3))
         o = np.empty((n, 3))
@@ -349,7 +383,7 @@ class Arm:
         for f in self.fingers:
             pb.changeDynamics(
                 b, f, lateralFriction=p.finger_friction, spinningFriction=p.finger_spinning_friction,
-                rollingFriction=p.finger_rolling_friction, frictionAnchor=1,
+                rollingFriction=p.finger_rolling_friction, frictionAnchor=int(p.finger_friction_anchor),
                 contactStiffness=p.finger_stiffness, contactDamping=p.finger_damping, physicsClientId=c,
             )
 
@@ -592,13 +626,20 @@ class Arm:
             raise ValueError(f"width: expected 0..{MAX_FINGER_WIDTH} m, got {width!r}")
         self._command_fingers(width / 2, self.params.finger_force if force is None else force)
 
-    def grip(self, width: float, force: float | None = None, min_steps: int = 0) -> GripResult:
-        """Drive both fingers toward a gap of `width` with force-limited motors; stop when they rest."""
+    def grip(self, width: float, force: float | None = None, min_steps: int = 0,
+             anchor: bool | None = None) -> GripResult:
+        """Drive both fingers toward a gap of `width` with force-limited motors; stop when they rest.
+
+        `anchor` switches the pads' friction anchors (None: on when closing if `anchor_while_holding`)."""
         if not (0.0 <= width <= MAX_FINGER_WIDTH):
             raise ValueError(f"width: expected 0..{MAX_FINGER_WIDTH} m, got {width!r}")
         p = self.params
-        self._command_fingers(width / 2, p.finger_force if force is None else force)
         gap = self.finger_gap()
+        if anchor is not None:
+            self._set_anchor(anchor)
+        elif p.anchor_while_holding:
+            self._set_anchor(width < gap)
+        self._command_fingers(width / 2, p.finger_force if force is None else force)
         steps = 0
         still = 0
         for _ in range(p.grip_steps):
@@ -610,6 +651,12 @@ class Arm:
             if steps >= min_steps and (abs(gap - width) < 5e-4 or still >= 4):
                 break
         return GripResult(gap, steps)
+
+    def _set_anchor(self, on: bool) -> None:
+        """Friction anchors on the pads: on while closing and holding (no creep), off when letting go
+        (an anchored face-to-face contact can otherwise keep the pads locked on the object)."""
+        for f in self.fingers:
+            pb.changeDynamics(self.body, f, frictionAnchor=int(on), physicsClientId=self.client)
 
     def hold(self, steps: int) -> None:
         """Keep the current motor targets for `steps` physics steps."""
