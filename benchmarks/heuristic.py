@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import platform
 import statistics
 import sys
@@ -95,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--generated", type=int, nargs="*", default=[], help="sizes of generated instances, e.g. 1000 2000")
     ap.add_argument("--generated-count", type=int, default=2, help="generated instances per size")
     ap.add_argument("--time-limit", type=float, default=None, help="wall-time cap per author instance (s)")
-    ap.add_argument("--generated-time-limit", type=float, default=55.0, help="wall-time cap per generated instance")
+    ap.add_argument("--generated-time-limit", type=float, default=50.0, help="wall-time cap per generated instance")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=OUT, help="markdown table to write ('-' for none)")
     args = ap.parse_args(argv)
@@ -142,6 +143,9 @@ def main(argv: list[str] | None = None) -> int:
             f"Machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
             f"numba kernels: {'yes' if HAVE_NUMBA else 'no (plain Python)'}; one thread; seed {args.seed}; "
             f"default `HeuristicParams` ({params}).",
+            "",
+            f"Load average at the end of the run (2 cores, shared): {' '.join(f'{x:.1f}' for x in os.getloadavg())};",
+            "times are wall-clock and grow with the load.",
             "",
         ]
         if lines_author:

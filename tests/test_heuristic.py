@@ -45,7 +45,7 @@ def variants(seed: int, count: int, n_lo: int, n_hi: int) -> list[Problem]:
     return out
 
 
-FAST = HeuristicParams(min_rounds=200, rounds_scale=2)
+FAST = HeuristicParams(min_rounds=200, rounds_scale=200)
 
 
 @pytest.mark.parametrize("k", range(40))

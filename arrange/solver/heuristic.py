@@ -31,8 +31,8 @@ from arrange.solver.types import Solution, SolverError, Tour
 class HeuristicParams:
     """Tunables of the iterated local search.
 
-    rounds: perturbation rounds (None: `rounds_scale` * n * n / 100 for n items, clamped to
-    `min_rounds`..`max_rounds`: larger problems need more rounds per item to reach the same gap);
+    rounds: perturbation rounds (None: `rounds_scale` * (n / 100) ** `rounds_power` for n items, clamped
+    to `min_rounds`..`max_rounds`: larger problems need more rounds per item to reach the same gap);
     neighbours: candidate list length; max_bridge: longest run of pairs moved by one kick;
     reassign_every: rounds between placeholder re-assignments (0: only at the start and end);
     max_reassign_n: largest item count for which the assignment is used;
@@ -43,9 +43,10 @@ class HeuristicParams:
     """
 
     rounds: int | None = None
-    rounds_scale: float = 12.0
+    rounds_scale: float = 1200.0
+    rounds_power: float = 2.5
     min_rounds: int = 1000
-    max_rounds: int = 60_000
+    max_rounds: int = 40_000
     neighbours: int = 8
     max_bridge: int = 30
     or_len: int = 2
@@ -66,6 +67,8 @@ class HeuristicParams:
             raise ValueError(f"max_rounds: expected >= min_rounds ({self.min_rounds}), got {self.max_rounds!r}")
         if not self.rounds_scale >= 0:
             raise ValueError(f"rounds_scale: expected >= 0, got {self.rounds_scale!r}")
+        if not 0 <= self.rounds_power <= 4:
+            raise ValueError(f"rounds_power: expected 0..4, got {self.rounds_power!r}")
         if self.neighbours < 1:
             raise ValueError(f"neighbours: expected at least 1, got {self.neighbours!r}")
         if self.max_bridge < 1:
@@ -86,7 +89,7 @@ class HeuristicParams:
     def round_count(self, n_items: int) -> int:
         if self.rounds is not None:
             return self.rounds
-        want = int(round(self.rounds_scale * n_items * n_items / 100.0))
+        want = int(round(self.rounds_scale * (n_items / 100.0) ** self.rounds_power))
         return min(self.max_rounds, max(self.min_rounds, want))
 
 
@@ -127,26 +130,30 @@ def _run(
     eng = Engine(problem, params.neighbours, int(seed))
     eng.set_tour(start)
     reassign = problem.n_items <= params.max_reassign_n
+    t_polish = time.perf_counter()
     if reassign:
         eng.reassign()
     eng.push_all()
     _polish(eng, params, reassign)
+    t_polish = time.perf_counter() - t_polish
+    # under a time cap, stop the rounds early enough for the final polish (it costs about the first one)
+    stop = None if deadline is None else deadline - min(0.3 * (deadline - t0), 1.5 * t_polish)
     rounds = params.round_count(problem.n_items)
     chunk = max(1, params.chunk)
     done = 0
     while done < rounds:
-        if deadline is not None and time.perf_counter() > deadline:
+        if stop is not None and time.perf_counter() > stop:
             break
         step = min(chunk, rounds - done)
         got = eng.ils(step, params.max_bridge, params.or_len, params.place_kicks, params.accept_ppm,
                        params.patience, params.max_strength)
         done += got
         if got < step:
-            break  # no section block has two pairs: nothing to perturb
+            break  # nothing to perturb (one pair per block, placeholders fixed)
         if params.reassign_every and reassign and done % params.reassign_every == 0:
             _polish(eng, params, True)
     eng.go_best()
-    if reassign:
+    if reassign and (deadline is None or time.perf_counter() < deadline):
         _polish(eng, params, True)
         eng.go_best()
     tour = eng.tour()

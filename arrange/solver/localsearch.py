@@ -526,32 +526,33 @@ def _restore(seq, pos, saved) -> None:  # type: ignore[no-untyped-def]
 
 
 @_jit
-def ils(rounds, max_pairs, max_half, place_share, accept_ppm, patience, max_strength,  # type: ignore[no-untyped-def]
+def ils(rounds, max_pairs, max_half, place_share, can_bridge, accept_ppm, patience, max_strength,  # type: ignore[no-untyped-def]
         seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, pblk, bfirst, blast, tplace, tstart,
         st, fc, queue, inq, buf, cur, best) -> int:
     """Run `rounds` perturb-descend rounds; accept a round when it is not longer; keep the best in `best`/fc[1].
 
     A round's kick re-chooses one placeholder with probability `place_share` (in 1/1000), else it is a
-    double bridge. A round is kept when it is not longer than before it, or within `accept_ppm`
+    double bridge (always a re-choice when `can_bridge` is 0: no section block has two pairs). A round is kept when it is not longer than before it, or within `accept_ppm`
     (parts per million) of the best. After every `patience` rounds without a shorter tour the kick
-    gets one more random step, up to `max_strength` steps. Returns the number of rounds done (fewer
-    only when nothing can be perturbed).
+    gets one more random step, up to `max_strength` steps. Returns the number of rounds done.
     """
     max_steps = 50 * seq.shape[0]
     for r in range(rounds):
         cur[:] = seq
         cur_cost = fc[0]
         strength = 1 + min(max_strength - 1, st[STALL] // patience)
+        kicks = 0
         for _ in range(strength):
-            kicked = False
-            if place_share > 0 and rand_below(st, 1000) < place_share:
-                kicked = place_kick(seq, pos, X, tid, tplace, tstart, st, fc, queue, inq)
-            if not kicked:
-                kicked = double_bridge(max_pairs, seq, pos, X, pblk, bfirst, blast, st, fc, queue, inq, buf)
-            if not kicked and place_share > 0:
-                kicked = place_kick(seq, pos, X, tid, tplace, tstart, st, fc, queue, inq)
-            if not kicked:
-                return r
+            for _attempt in range(4):
+                if place_share > 0 and (can_bridge == 0 or rand_below(st, 1000) < place_share):
+                    ok = place_kick(seq, pos, X, tid, tplace, tstart, st, fc, queue, inq)
+                else:
+                    ok = double_bridge(max_pairs, seq, pos, X, pblk, bfirst, blast, st, fc, queue, inq, buf)
+                if ok:
+                    kicks += 1
+                    break
+        if kicks == 0:
+            continue  # every attempt drew a no-op; the round changes nothing
         descend(max_steps, max_half, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, pblk, st, fc, queue, inq, buf)
         while st[QLEN] > 0:  # step cap hit: drop the rest of the queue
             st[QLEN] -= 1
@@ -638,6 +639,7 @@ class Engine:
         self.blk, self.blo, self.bhi, self.pblk = blk, blo, bhi, pblk
         self.bfirst = np.array(bfirst, dtype=np.int64)
         self.blast = np.array(blast, dtype=np.int64)
+        self.can_bridge = bool((self.blast > self.bfirst).any())
 
     def _neighbours(self, problem: Problem, k: int) -> None:
         """Candidates of every node: its k nearest of the other side plus the k//2 nearest of its type."""
@@ -725,7 +727,9 @@ class Engine:
             patience: int, max_strength: int) -> int:
         """Perturb-descend rounds (see `ils`); placeholder kicks only where placeholders can be re-chosen."""
         share = place_share if self.assignment_free else 0
-        return int(ils(rounds, max_pairs, max_half, share, float(accept_ppm), max(1, patience), max(1, max_strength),
+        if not self.can_bridge and share == 0:
+            return 0  # nothing to perturb: every block has one pair and the placeholders are fixed
+        return int(ils(rounds, max_pairs, max_half, share, int(self.can_bridge), float(accept_ppm), max(1, patience), max(1, max_strength),
                        self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb,
                        self.tid, self.blk, self.blo, self.bhi, self.pblk, self.bfirst, self.blast, self.tplace,
                        self.tstart, self.st, self.fc, self.queue, self.inq, self.buf, self.cur, self.best))
