@@ -24,7 +24,7 @@ OUTCOMES: tuple[str, ...] = ("placed", "grasped", "reached", "dropped", "ik_fail
 class ExecuteParams:
     """Tunables of execution: speeds (m/s), grasp checks, retries and small offsets (m)."""
 
-    transit_speed: float = 0.9  # empty and carrying moves at travel height
+    transit_speed: float = 1.0  # empty and carrying moves at travel height
     approach_speed: float = 0.6  # descending to grip and lifting
     place_speed: float = 0.45  # lowering onto the slot
     retreat_speed: float = 0.8

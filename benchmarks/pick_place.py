@@ -33,6 +33,7 @@ TOLERANCE = 0.005  # m, centre of the object to the centre of its slot
 # Items are scattered from 0.28 m of the base, not 0.25: pointing down at travel height, the Panda
 # reaches 0.25 m from its axis only in contorted postures (elbow folded to its limit).
 R_MIN = 0.28
+SETTLE_STEPS = 600  # 2.5 s of simulated time after building
 OUT = Path(__file__).with_suffix(".md")
 
 
@@ -73,7 +74,7 @@ def run_scene(name: str, seed: int, limit: int | None = None, params: ExecutePar
     with World() as world:
         built = SCENES[name].build(world, spec)
         arm = Arm(world)
-        world.step(30)
+        world.step(SETTLE_STEPS)  # let the scene come to rest (resting bodies sleep) before timing starts
         poses = object_poses(world, built)
         problem = spec.problem([p.pos[:2] for p in poses], [o.type for o in spec.objects])
         tour = greedy_tour(problem)

@@ -39,7 +39,7 @@ class ArmParams:
     turn_speed: float = 3.0  # rad/s mean wrist turn rate
     joint_speed: float = 1.4  # rad/s mean speed of the fastest joint along a line (peak pi/2 times more)
     posture_gain: float = 0.2  # fraction of the way toward the rest posture per IK solve (null space)
-    max_joint_step: float = 0.12  # rad, largest joint change between waypoints (else more waypoints)
+    max_joint_step: float = 0.2  # rad, largest joint change between waypoints (else more waypoints)
     wrist_margin: float = 0.25  # rad kept from the wrist limits when choosing between equivalent yaws
     min_move_time: float = 0.05  # s, shortest motion
     max_move_steps: int = 2400  # bound on the steps of one line
@@ -490,7 +490,7 @@ class Arm:
             err = float(np.linalg.norm(e[:3])) + 0.05 * float(np.linalg.norm(e[3:]))
             if err < best_err:
                 best, best_err = q, err
-            if err < 1e-6:
+            if err < 1e-5:
                 break
             dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
             q = np.clip(q + dq, lo, hi)
