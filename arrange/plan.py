@@ -139,8 +139,9 @@ def make_plan(
     `item_yaw`: the objects' yaws as perceived (only used for kinds that are not symmetric; 0 if
     unknown). `pick_z`: height of the surface the items stand on (one value or one per item;
     default: the item's third coordinate if the problem is 3D, else `spec.extras["pick_z"]`, else
-    the table top 0). `placeholder_slots`: the slot index of each placeholder (default: the
-    identity, as `spec.problem` builds it).
+    the common base height of the scene's objects if they all share one (the belt), else 0).
+    `placeholder_slots`: the slot index of each placeholder (default: the identity, as
+    `spec.problem` builds it).
     """
     prm = params or PlanParams()
     kinds: Mapping[str, Any] = spec.kinds
@@ -255,8 +256,12 @@ def _pick_heights(problem: Problem, spec: Any, pick_z: float | Sequence[float] |
     if pick_z is None:
         if problem.dim == 3:
             return [float(it.pos[2]) for it in problem.items]
-        z = float(getattr(spec, "extras", {}).get("pick_z", 0.0))
-        return [z] * n
+        extras = getattr(spec, "extras", {})
+        if "pick_z" in extras:
+            return [float(extras["pick_z"])] * n
+        # a scene whose objects all stand on one surface (the table, a belt): that surface's height
+        heights = {round(float(ob.pos[2]), 6) for ob in getattr(spec, "objects", ())}
+        return [heights.pop() if len(heights) == 1 else 0.0] * n
     if isinstance(pick_z, int | float):
         return [float(pick_z)] * n
     zs = [float(v) for v in pick_z]

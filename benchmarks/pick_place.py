@@ -63,6 +63,7 @@ class Run:
     seed: int
     moves: tuple[Move, ...]
     wall_s: float
+    cpu_s: float  # CPU time of this process during execution (independent of other load on the machine)
     sim_s: float
     log: ExecutionLog
 
@@ -81,11 +82,11 @@ def run_scene(name: str, seed: int, limit: int | None = None, params: ExecutePar
         if limit is not None:
             tour = tour[:limit]
         plan = make_plan(problem, tour, spec, item_yaw=[p.yaw for p in poses])
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         log = execute(world, arm, plan, params)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         final = object_poses(world, built)
-    return Run(name, seed, score(spec, plan, log, final), wall, log.sim_seconds, log)
+    return Run(name, seed, score(spec, plan, log, final), wall, cpu, log.sim_seconds, log)
 
 
 def score(spec: SceneSpec, plan: Plan, log: ExecutionLog, final: tuple) -> tuple[Move, ...]:  # type: ignore[type-arg]
@@ -128,6 +129,7 @@ def summarize(runs: list[Run]) -> dict[str, float]:
         "median_error_mm": 1000 * statistics.median(placed_err) if placed_err else math.nan,
         "p95_error_mm": 1000 * float(np.percentile(placed_err, 95)) if placed_err else math.nan,
         "wall_per_move": sum(r.wall_s for r in runs) / n if n else math.nan,
+        "cpu_per_move": sum(r.cpu_s for r in runs) / n if n else math.nan,
         "sim_per_move": sum(r.sim_s for r in runs) / n if n else math.nan,
         "retries": float(sum(m.attempts - 1 for m in moves if m.attempts > 1)),
     }
@@ -141,9 +143,10 @@ def report(runs: list[Run], seconds: float) -> str:
              "ends upright inside its square/compartment with its centre within "
              f"{TOLERANCE * 1000:.0f} mm of the target.",
              "", f"Machine: {platform.machine()}, Python {platform.python_version()}; total wall {seconds:.0f} s.", "",
+             "Wall time is measured while other jobs shared the machine; CPU time is this process's own.", "",
              "| set | scenes | pick-and-places | success | rate | median error (mm) | p95 error (mm) | "
-             "wall s / move | sim s / move | retries |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "wall s / move | CPU s / move | sim s / move | retries |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     groups = {"chess": [r for r in runs if r.scene == "chess"], "packing": [r for r in runs if r.scene == "packing"]}
     groups["all"] = runs
     for g, rs in groups.items():
@@ -152,12 +155,13 @@ def report(runs: list[Run], seconds: float) -> str:
         s = summarize(rs)
         lines.append(f"| {g} | {len(rs)} | {int(s['moves'])} | {int(s['success'])} | {100 * s['rate']:.2f} % | "
                      f"{s['median_error_mm']:.2f} | {s['p95_error_mm']:.2f} | {s['wall_per_move']:.3f} | "
-                     f"{s['sim_per_move']:.2f} | {int(s['retries'])} |")
-    lines += ["", "## Per scene", "", "| scene | seed | moves | success | wall s | sim s |",
-              "| --- | --- | --- | --- | --- | --- |"]
+                     f"{s['cpu_per_move']:.3f} | {s['sim_per_move']:.2f} | {int(s['retries'])} |")
+    lines += ["", "## Per scene", "", "| scene | seed | moves | success | max error (mm) | wall s | CPU s | sim s |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in runs:
+        worst = max((m.error_m for m in r.moves if m.outcome == "placed"), default=math.nan)
         lines.append(f"| {r.scene} | {r.seed} | {len(r.moves)} | {sum(m.success for m in r.moves)} | "
-                     f"{r.wall_s:.1f} | {r.sim_s:.1f} |")
+                     f"{1000 * worst:.2f} | {r.wall_s:.1f} | {r.cpu_s:.1f} | {r.sim_s:.1f} |")
     fails = [m for r in runs for m in r.moves if not m.success]
     lines += ["", "## Failures", ""]
     if not fails:
@@ -185,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
             s = summarize([r])
             print(f"{name} seed {seed}: {int(s['success'])}/{int(s['moves'])} ok, "
                   f"median {s['median_error_mm']:.2f} mm, "
-                  f"{s['wall_per_move']:.3f} s wall / move, {s['sim_per_move']:.2f} s sim / move", flush=True)
+                  f"{s['wall_per_move']:.3f} s wall / move, {s['cpu_per_move']:.3f} s CPU / move, "
+                  f"{s['sim_per_move']:.2f} s sim / move", flush=True)
             for m in r.moves:
                 if not m.success:
                     print(f"   step {m.index} {m.type} -> {m.slot}: {m.cause}", flush=True)

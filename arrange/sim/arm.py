@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,26 +155,32 @@ class Chain:
 
     def __init__(self, urdf: Path, tip: str) -> None:
         root = ET.parse(urdf).getroot()
-        by_child = {}
-        for j in root.findall("joint"):
-            by_child[j.find("child").get("link")] = j  # type: ignore[union-attr]
+        by_child: dict[str, ET.Element] = {}
+        for joint_el in root.findall("joint"):
+            child = joint_el.find("child")
+            if child is not None:
+                by_child[str(child.get("link"))] = joint_el
         chain: list[_ChainJoint] = []
         link = tip
         for _ in range(len(by_child) + 1):
-            j = by_child.get(link)
-            if j is None:
+            found = by_child.get(link)
+            if found is None:
                 break
-            o = j.find("origin")
+            el = found
+            o = el.find("origin")
             xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
             rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
             T = np.eye(4)
-            T[:3, :3] = _rpy_matrix(*rpy)
+            T[:3, :3] = _rpy_matrix(rpy[0], rpy[1], rpy[2])
             T[:3, 3] = xyz
-            ax = j.find("axis")
-            axis = np.array([float(v) for v in (ax.get("xyz") if ax is not None else "1 0 0").split()])  # type: ignore[union-attr]
-            kind = j.get("type", "fixed")
-            chain.append(_ChainJoint(T, axis, "fixed" if kind == "fixed" else kind))
-            link = j.find("parent").get("link")  # type: ignore[union-attr]
+            ax = el.find("axis")
+            axis = np.array([float(v) for v in str(ax.get("xyz", "1 0 0") if ax is not None else "1 0 0").split()])
+            kind = str(el.get("type", "fixed"))
+            chain.append(_ChainJoint(T, axis, kind))
+            parent = el.find("parent")
+            if parent is None:
+                break
+            link = str(parent.get("link"))
         if not chain:
             raise SimError(f"{urdf}: no joint chain leads to link {tip!r}")
         self.joints = tuple(reversed(chain))
@@ -450,7 +457,7 @@ class Arm:
         ok = perr <= p.ik_tol and oerr <= p.ik_orn_tol
         return IKResult(tuple(float(v) for v in q), perr, oerr, ok)
 
-    def _seeds(self, target: np.ndarray, yaw: float, seed: np.ndarray | None):  # type: ignore[no-untyped-def]
+    def _seeds(self, target: np.ndarray, yaw: float, seed: np.ndarray | None) -> Iterator[np.ndarray]:
         """Starting postures for IK, most promising first (a generator: later ones cost only when needed)."""
         if seed is not None:
             yield np.asarray(seed, dtype=float)
