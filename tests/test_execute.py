@@ -273,3 +273,16 @@ def test_arm_reaches_every_square_and_compartment():
             kd = {**CHESS_KINDS, **PACK_KINDS}[sl.type]
             for yaw in (0.0, math.pi / 2):
                 assert arm.ik((sl.pos[0], sl.pos[1], sl.pos[2] + grasp_height(kd, prm)), yaw).ok, sl.name
+
+
+def test_conveyor_plan_picks_at_belt_height_by_section():
+    """On the conveyor, items are gripped at the belt's height, and a plan splits into its sections."""
+    from arrange.scenes import kinds as K
+
+    spec = SCENES["conveyor"].sample(np.random.default_rng(0))
+    prob = spec.nominal_problem()
+    plan = make_plan(prob, greedy_tour(prob), spec)
+    assert all(st.pick[2] == pytest.approx(K.BELT_TOP) for st in plan.steps)
+    parts = [plan.section(s) for s in plan.sections]
+    assert sum(len(p) for p in parts) == len(plan) and len(parts) == len(spec.sections)
+    assert all({st.section for st in p.steps} == {s} for p, s in zip(parts, plan.sections, strict=True))
