@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/arrange solve examples/packing_small.json
+	$(BIN)/arrange chess
 
 lint: $(STAMP)
 	$(BIN)/ruff check arrange tests benchmarks scripts

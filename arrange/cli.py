@@ -1,13 +1,18 @@
-"""The `arrange` command line: `arrange solve FILE` (and the demos, as they land).
+"""The `arrange` command line: `arrange solve FILE` and the demos `arrange chess | pack | conveyor`.
 
-Exit codes: 0 a tour was found, 1 no tour (infeasible or the solver failed), 2 bad input.
+Exit codes of `solve`: 0 a tour was found, 1 no tour (infeasible or the solver failed), 2 bad input.
+Exit codes of the demos: 0 the final state is the target (perception and ground truth agree), 1 it is
+not (the report says why), 2 bad input (nothing is written).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import tempfile
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -72,6 +77,33 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-orders", type=int, default=2_000_000, help="shaking: refuse more item orders than this")
     s.add_argument("--prune", action="store_true", help="shaking: skip orders by a lower bound")
     s.add_argument("--json", action="store_true", help="print the answer as JSON")
+    for name, what in (("chess", "set up a chess position (the standard start by default) from a random scatter"),
+                       ("pack", "pack scattered objects of several classes into a typed tray"),
+                       ("conveyor", "pack objects that arrive on a belt in groups, group by group")):
+        d = sub.add_parser(name, help=what, description=what)
+        d.add_argument("--seed", type=_nonneg_int, default=0, help="the one seed of the run (default 0)")
+        if name == "chess":
+            d.add_argument("--target", default=None, metavar="FEN",
+                           help="target placement (FEN or its first field; default: the standard start)")
+            d.add_argument("--scatter-all", action="store_true",
+                           help="scatter the whole 32-piece set even when the target needs fewer")
+        else:
+            d.add_argument("--classes", type=_nonneg_int, default=4, metavar="K", help="object classes (default 4)")
+            d.add_argument("--objects", type=_nonneg_int, default=12, metavar="N", help="objects (default 12)")
+        if name == "conveyor":
+            d.add_argument("--groups", type=_nonneg_int, default=3, metavar="G", help="belt stops (default 3)")
+        d.add_argument("--out", default=None, metavar="DIR", help=f"run folder (default ./out/{name}-SEED)")
+        d.add_argument("--frames", type=_nonneg_int, default=0, metavar="K",
+                       help="save a PNG frame every K simulation steps (default 0: none)")
+        d.add_argument("--video", action="store_true", help="write run.mp4 (frames every K steps, or every 48)")
+        d.add_argument("--method", choices=("mip", "greedy", "shaking"), default="mip",
+                       help="tour solver (default mip: exact)")
+        d.add_argument("--time-limit", type=_positive_float, default=20.0, metavar="S",
+                       help="solver time limit per solve (default 20 s)")
+        d.add_argument("--repair-rounds", type=_nonneg_int, default=2, metavar="R",
+                       help="closed loop: extra rounds when the final reading is wrong (default 2)")
+        d.add_argument("--noise", action="store_true", help="camera noise on (depth, pose, lighting)")
+        d.add_argument("--quiet", action="store_true", help="no progress output, only the summary")
     return parser
 
 
@@ -126,11 +158,153 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return EXIT_OK if sol.status in ("optimal", "feasible") else EXIT_NO_TOUR
 
 
-COMMANDS = {"solve": cmd_solve}
+DEMO_NAMES = {"chess": "chess", "pack": "packing", "conveyor": "conveyor"}
+
+
+def _demo_config(args: argparse.Namespace) -> object:
+    from arrange.pipeline import DemoConfig
+    from arrange.scenes import chess
+
+    kw: dict[str, object] = {"demo": DEMO_NAMES[args.command], "seed": args.seed, "method": args.method,
+                             "time_limit": args.time_limit, "repair_rounds": args.repair_rounds,
+                             "noise": args.noise, "frames": args.frames}
+    if args.command == "chess":
+        kw["target"] = chess.START_FEN if args.target is None else args.target
+        kw["scatter_all"] = args.scatter_all
+    else:
+        kw["n_classes"], kw["n_objects"] = args.classes, args.objects
+    if args.command == "conveyor":
+        kw["n_groups"] = args.groups
+    return DemoConfig(**kw)  # type: ignore[arg-type]
+
+
+def _writable_folder(path: Path) -> None:
+    """Create `path` if needed and check a file can be written there; OSError naming the folder if not."""
+    if path.exists() and not path.is_dir():
+        raise OSError(f"output folder {path}: exists and is not a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-test-", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise OSError(f"output folder {path}: cannot write there ({e.strerror or e})") from None
+
+
+class _Progress:
+    """A one-line progress bar over the moves on stderr (plain text, redrawn in place)."""
+
+    def __init__(self, quiet: bool, width: int = 30) -> None:
+        self.quiet, self.width = quiet, width
+        self.open = False
+        self.failed = 0
+
+    def stage(self, text: str) -> None:
+        if not self.quiet:
+            self._end()
+            sys.stderr.write(f"  {text}\n")
+            sys.stderr.flush()
+
+    def move(self, done: int, total: int, rec: object) -> None:
+        if getattr(rec, "outcome", "placed") != "placed":
+            self.failed += 1
+        if self.quiet:
+            return
+        filled = round(self.width * done / max(total, 1))
+        bar = "#" * filled + "-" * (self.width - filled)
+        miss = f", {self.failed} not placed" if self.failed else ""
+        sys.stderr.write(f"\r  moves [{bar}] {done}/{total}{miss}")
+        sys.stderr.flush()
+        self.open = True
+
+    def _end(self) -> None:
+        if self.open:
+            sys.stderr.write("\n")
+            self.open = False
+
+    def close(self) -> None:
+        if not self.quiet:
+            self._end()
+
+
+def _state_word(ok: bool) -> str:
+    return "correct" if ok else "NOT correct"
+
+
+def summary(result: object, folder: Path, wall: float) -> str:
+    """The one-screen summary of a demo run."""
+    from arrange.pipeline import DemoResult, combined
+
+    assert isinstance(result, DemoResult)
+    c = result.config
+    ct = combined(result)
+    lines = [f"arrange {c.demo} demo, seed {c.seed} -> {folder}/"]
+    need = len(result.spec.slots) if c.demo == "chess" else len(result.spec.objects)
+    lines.append(f"  pieces found     {result.pieces_found} (the target needs {need})")
+    if ct is not None:
+        rel = 100.0 * (ct.cost - ct.greedy_cost) / ct.greedy_cost if ct.greedy_cost > 0 else 0.0
+        lines.append(f"  tour length      {ct.cost:.3f} m ({c.method}, {ct.status}); greedy {ct.greedy_cost:.3f} m "
+                     f"({rel:+.1f} %)")
+        lines.append(f"  solve time       {result.timings.get('solve', 0.0):.1f} s")
+    placed = sum(m.outcome == "placed" for m in result.moves)
+    repairs = len([r for r in result.rounds if r.round > 0])
+    lines.append(f"  moves succeeded  {placed} / {len(result.moves)} ({repairs} repair round(s))")
+    v = result.verdict
+    if v is not None:
+        lines.append(f"  final state      {_state_word(v.correct)} (perception: {_state_word(v.perceived.correct)}, "
+                     f"ground truth: {_state_word(v.ground_truth.correct)})")
+        for p in list(v.perceived.problems)[:5]:
+            lines.append(f"                   - {p}")
+    if result.error:
+        lines.append(f"  stopped early    {result.error}")
+    t = result.timings
+    split = ", ".join(f"{k} {t[k]:.1f}" for k in ("render", "perceive", "solve", "execute", "frames") if k in t)
+    lines.append(f"  wall time        {wall:.1f} s ({split})")
+    lines.append(f"  report           {folder / 'report.md'}")
+    return "\n".join(lines)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Run one demo: validate everything first (exit 2, nothing written), then run and record."""
+    from arrange.pipeline import prepare, run_demo
+    from arrange.record import VIDEO_EVERY, FrameSink, write_run
+
+    prog = f"arrange {args.command}"
+    try:
+        config = _demo_config(args)
+        prepare(config)  # a scene that cannot be sampled is bad input too
+    except ValueError as e:
+        print(f"{prog}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    folder = Path(args.out) if args.out else Path("out") / f"{args.command}-{args.seed}"
+    try:
+        _writable_folder(folder)
+    except OSError as e:
+        print(f"{prog}: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    progress = _Progress(args.quiet)
+    sink = None
+    if args.frames or args.video:
+        sink = FrameSink(folder, args.frames or VIDEO_EVERY, pngs=args.frames > 0, video=args.video)
+    t0 = time.perf_counter()
+    try:
+        result = run_demo(config, on_move=progress.move, frame_sink=sink, on_stage=progress.stage)  # type: ignore[arg-type]
+    finally:
+        progress.close()
+        if sink is not None:
+            sink.close()
+    write_run(result, folder, ["arrange", *getattr(args, "argv", [])])
+    print(summary(result, folder, time.perf_counter() - t0))
+    return EXIT_OK if result.correct else EXIT_NO_TOUR
+
+
+COMMANDS = {"solve": cmd_solve, "chess": cmd_demo, "pack": cmd_demo, "conveyor": cmd_demo}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    args.argv = argv
     return COMMANDS[args.command](args)
 
 

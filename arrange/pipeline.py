@@ -394,6 +394,11 @@ def _expected_moves(spec: SceneSpec) -> int:
     return len(spec.objects)
 
 
+def prepare(config: DemoConfig) -> SceneSpec:
+    """The run's scene, sampled from its seed; ValueError (or SceneError) naming the field if it cannot be."""
+    return SCENES[config.demo].sample(np.random.default_rng(Seeds.of(config.seed).scene), config.scene_config())
+
+
 def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: Any = None,
              on_stage: Callback | None = None) -> DemoResult:
     """Run one demo end to end; never raises for a failed run (the result says what went wrong).
@@ -404,7 +409,7 @@ def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: An
     clock = _Clock()
     seeds = Seeds.of(config.seed)
     scene = SCENES[config.demo]
-    spec = scene.sample(np.random.default_rng(seeds.scene), config.scene_config())
+    spec = prepare(config)
     say = on_stage or (lambda text: None)
     t_all = time.perf_counter()
     world = frame_sink.world() if frame_sink is not None else World()
