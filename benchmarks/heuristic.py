@@ -44,6 +44,7 @@ class Row:
     greedy: float
     reference: float  # published optimum, nan for generated instances
     seconds: float
+    cpu_seconds: float
     gurobi_seconds: float
 
     @property
@@ -60,12 +61,14 @@ def published(size: int) -> dict[int, tuple[float, float]]:
 
 def run_one(p: Problem, name: str, seed: int, time_limit: float | None, params: HeuristicParams,
             reference: float, gurobi_s: float) -> Row:
+    c0 = time.process_time()
     sol = heuristic_solution(p, seed=seed, time_limit=time_limit, params=params)
+    cpu = time.process_time() - c0
     res = check(p, sol.tour)
     if not res.feasible:
         raise SystemExit(f"{name}: infeasible heuristic tour: {res.errors}")
     greedy = check(p, greedy_tour(p)).cost
-    return Row(name, p.n_items, res.cost, greedy, reference, sol.seconds, gurobi_s)
+    return Row(name, p.n_items, res.cost, greedy, reference, sol.seconds, cpu, gurobi_s)
 
 
 def generated(n: int, seed: int) -> Problem:
@@ -81,11 +84,12 @@ def summary_author(size: int, rows: list[Row], g_mean: float) -> str:
     """One table row; `g_mean` is the study's mean Gurobi time over the whole size (the issue's yardstick)."""
     gaps = [r.gap_pct for r in rows]
     ts = [r.seconds for r in rows]
+    cpu = statistics.fmean(r.cpu_seconds for r in rows)
     greedy = statistics.fmean(100.0 * (r.greedy / r.reference - 1.0) for r in rows)
     return (
         f"| {size} | {len(rows)} | {statistics.fmean(gaps):.4f} | {statistics.median(gaps):.4f} | {max(gaps):.4f} "
         f"| {sum(g > 0.1 for g in gaps)} | {statistics.fmean(ts):.3f} | {statistics.median(ts):.3f} | {max(ts):.3f} "
-        f"| {g_mean:.3f} | {statistics.fmean(ts) / g_mean:.3f} | {greedy:.1f} |"
+        f"| {cpu:.3f} | {g_mean:.3f} | {statistics.fmean(ts) / g_mean:.3f} | {cpu / g_mean:.3f} | {greedy:.1f} |"
     )
 
 
@@ -117,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
             r = run_one(probs[e], f"n{size}#{e}", args.seed, args.time_limit, params, best, dt)
             rows.append(r)
             print(f"{r.name}: cost {r.cost:.6f} published {best:.6f} gap {r.gap_pct:+.4f}% "
-                  f"time {r.seconds:.3f}s (Gurobi {dt:.2f}s)", flush=True)
+                  f"time {r.seconds:.3f}s cpu {r.cpu_seconds:.3f}s (Gurobi {dt:.2f}s)", flush=True)
             if r.gap_pct < -1e-7:
                 per_instance.append(f"- {r.name}: heuristic {r.cost:.9f} < published {best:.9f}")
         line = summary_author(size, rows, statistics.fmean(dt for _, dt in ref.values()))
@@ -130,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
             p = generated(n, k)
             r = run_one(p, p.name, args.seed, args.generated_time_limit, params, float("nan"), float("nan"))
             line = (f"| {p.name} | {n} | {r.cost:.4f} | {r.greedy:.4f} | {100 * (1 - r.cost / r.greedy):.1f} "
-                    f"| {r.seconds:.1f} |")
+                    f"| {r.seconds:.1f} | {r.cpu_seconds:.1f} |")
             print(line, flush=True)
             lines_gen.append(line)
 
@@ -155,11 +159,12 @@ def main(argv: list[str] | None = None) -> int:
                 "Gap = heuristic cost / published `best_cost` - 1, in %; the published values were solved to a",
                 "1e-4 relative gap, so a negative gap means a cheaper tour than published. `>0.1%` counts",
                 "instances above 0.1 %. Gurobi = the study's mean run time over all 100 instances of the size",
-                "(22-core laptop); time ratio = heuristic mean / Gurobi mean.",
+                "(22-core laptop); time ratio = heuristic mean wall time / Gurobi mean; CPU ratio the same with",
+                "the heuristic's CPU time (less sensitive to other load on the machine).",
                 "",
                 "| pairs | instances | mean gap % | median gap % | max gap % | >0.1% | mean s | median s | max s "
-                "| Gurobi mean s | time ratio | greedy gap % |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|",
+                "| mean CPU s | Gurobi mean s | time ratio | CPU ratio | greedy gap % |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
                 *lines_author,
                 "",
             ]
@@ -171,8 +176,8 @@ def main(argv: list[str] | None = None) -> int:
                 "",
                 f"Wall-time cap {args.generated_time_limit:g} s per instance.",
                 "",
-                "| instance | pairs | cost | greedy | better than greedy % | seconds |",
-                "|---|---|---|---|---|---|",
+                "| instance | pairs | cost | greedy | better than greedy % | seconds | CPU s |",
+                "|---|---|---|---|---|---|---|",
                 *lines_gen,
                 "",
             ]

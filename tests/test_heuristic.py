@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -202,3 +205,33 @@ def test_author_100_within_a_small_gap() -> None:
         cost = check(probs[e], heuristic_tour(probs[e], seed=0)).cost
         assert cost >= best[e - 1000] * (1 - 1e-4)
         assert cost <= best[e - 1000] * 1.005
+
+
+def test_plain_python_kernels_give_the_same_tour() -> None:
+    """With numba's compiler switched off the kernels run as plain Python and find the same tour."""
+    here = str(Path(__file__).resolve().parent)
+    code = (
+        f"import numpy as np, sys; sys.path.insert(0, {here!r})\n"
+        "from test_heuristic import random_problem\n"
+        "from arrange.solver.heuristic import HeuristicParams, heuristic_tour\n"
+        "p = random_problem(np.random.default_rng(21), 12, 2, 2, 2)\n"
+        "print([(m.item, m.placeholder) for m in heuristic_tour(p, seed=4, params=HeuristicParams(rounds=30))])\n"
+    )
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    p = random_problem(np.random.default_rng(21), 12, 2, 2, 2)
+    jitted = [(m.item, m.placeholder) for m in heuristic_tour(p, seed=4, params=HeuristicParams(rounds=30))]
+    assert out.stdout.strip() == str(jitted)
+
+
+@pytest.mark.slow
+def test_two_thousand_pairs_within_a_minute() -> None:
+    """A generated 2,000-pair instance returns a checked tour within 60 s under a 50 s cap."""
+    rng = np.random.default_rng(2000)
+    xy = rng.uniform(0, 1, (4000, 2))
+    p = Problem.create([Item(tuple(v)) for v in xy[:2000]], [Placeholder(tuple(v)) for v in xy[2000:]], (0.0, 0.0))
+    sol = heuristic_solution(p, seed=0, time_limit=50.0)
+    assert sol.seconds < 60.0
+    assert check(p, sol.tour).feasible
+    assert sol.cost < 0.8 * check(p, greedy_tour(p)).cost

@@ -39,7 +39,9 @@ class HeuristicParams:
     chunk: rounds per compiled call (the time cap is checked between chunks);
     place_kicks: per mille of kicks that re-choose a placeholder (typed or spare problems only);
     accept_ppm: a round that ends within this many parts per million of the best tour is kept;
-    patience, max_strength: every `patience` rounds without progress add a kick step, up to `max_strength`.
+    patience, max_strength: every `patience` rounds without progress add a kick step, up to `max_strength`;
+    pair_reverse: try reversals of runs of whole pairs also on single-type one-section problems (always on
+    otherwise, where 2-opt is often blocked by types or sections).
     """
 
     rounds: int | None = None
@@ -57,6 +59,7 @@ class HeuristicParams:
     accept_ppm: float = 0.0
     patience: int = 100
     max_strength: int = 1
+    pair_reverse: bool = False
 
     def __post_init__(self) -> None:
         if self.rounds is not None and self.rounds < 0:
@@ -127,7 +130,8 @@ def _run(
     res = check(problem, start)
     if not res.feasible:
         raise SolverError(f"heuristic: the initial tour is infeasible: {'; '.join(res.errors)}")
-    eng = Engine(problem, params.neighbours, int(seed))
+    single = problem.is_single_type and len(problem.sections) == 1
+    eng = Engine(problem, params.neighbours, int(seed), pair_reverse=params.pair_reverse or not single)
     eng.set_tour(start)
     reassign = problem.n_items <= params.max_reassign_n
     t_polish = time.perf_counter()

@@ -28,6 +28,7 @@ from scipy.optimize import linear_sum_assignment
 from arrange.problem import Problem
 from arrange.solver.types import Move, Tour
 
+_numba_njit: Any
 try:  # numba is a speed-up, not a requirement
     from numba import njit as _numba_njit
 
@@ -41,7 +42,7 @@ def _jit(f: Callable[..., Any]) -> Callable[..., Any]:
     """Compile `f` with numba (cached on disk) when available; otherwise return it unchanged."""
     if _numba_njit is None:
         return f
-    return _numba_njit(cache=True, nogil=True)(f)
+    return _numba_njit(cache=True, nogil=True)(f)  # type: ignore[no-any-return]
 
 
 EPS = 1e-10  # an improvement must beat this (absolute, in length units)
@@ -59,7 +60,8 @@ N_SPARE = 6
 N_PAIRREV = 7
 N_PSWAP = 8
 STALL = 9  # rounds since the current tour last got shorter
-ST_SIZE = 10
+PAIRREV = 10  # 1: try reversals of runs of whole pairs
+ST_SIZE = 11
 
 
 @_jit
@@ -415,7 +417,7 @@ def descend(max_steps, max_half, seq, pos, X, nb, nbd, cnb, tid, blk, blo, bhi, 
         improved = two_opt(a, seq, pos, X, nb, nbd, tid, blk, st, fc, queue, inq)
         if not improved:
             improved = or_opt(a, max_half, seq, pos, X, nb, nbd, tid, blk, blo, bhi, st, fc, queue, inq, buf)
-        if not improved:
+        if not improved and st[PAIRREV] == 1:
             improved = pair_reverse(a, seq, pos, X, nb, nbd, pblk, st, fc, queue, inq)
         if not improved:
             improved = place_swap(a, seq, pos, X, cnb, st, fc, queue, inq)
@@ -532,12 +534,13 @@ def ils(rounds, max_pairs, max_half, place_share, can_bridge, accept_ppm, patien
     """Run `rounds` perturb-descend rounds; accept a round when it is not longer; keep the best in `best`/fc[1].
 
     A round's kick re-chooses one placeholder with probability `place_share` (in 1/1000), else it is a
-    double bridge (always a re-choice when `can_bridge` is 0: no section block has two pairs). A round is kept when it is not longer than before it, or within `accept_ppm`
-    (parts per million) of the best. After every `patience` rounds without a shorter tour the kick
-    gets one more random step, up to `max_strength` steps. Returns the number of rounds done.
+    double bridge (always a re-choice when `can_bridge` is 0: no section block has two pairs). A round
+    is kept when it is not longer than before it, or within `accept_ppm` (parts per million) of the best.
+    After every `patience` rounds without a shorter tour the kick gets one more random step, up to
+    `max_strength` steps. Returns the number of rounds done.
     """
     max_steps = 50 * seq.shape[0]
-    for r in range(rounds):
+    for _r in range(rounds):
         cur[:] = seq
         cur_cost = fc[0]
         strength = 1 + min(max_strength - 1, st[STALL] // patience)
@@ -577,7 +580,7 @@ class Engine:
     Node ids: items 0..n-1, placeholders n..n+m-1, start n+m, end n+m+1.
     """
 
-    def __init__(self, problem: Problem, k: int, seed: int) -> None:
+    def __init__(self, problem: Problem, k: int, seed: int, pair_reverse: bool = True) -> None:
         n, m = problem.n_items, problem.n_placeholders
         self.problem = problem
         self.n, self.m = n, m
@@ -599,6 +602,7 @@ class Engine:
         self.st = np.zeros(ST_SIZE, dtype=np.int64)
         self.st[SINGLE] = int(len(names) == 1)
         self.st[SPARE] = int(bool((cnt_p > cnt_i).any()))
+        self.st[PAIRREV] = int(pair_reverse)
         ss = np.random.SeedSequence(seed)
         self.st[RNG] = 1 + int(ss.generate_state(1, dtype=np.uint64)[0] % np.uint64(RNG_MOD - 1))
         self.fc = np.zeros(2)  # current cost, best cost
@@ -729,8 +733,8 @@ class Engine:
         share = place_share if self.assignment_free else 0
         if not self.can_bridge and share == 0:
             return 0  # nothing to perturb: every block has one pair and the placeholders are fixed
-        return int(ils(rounds, max_pairs, max_half, share, int(self.can_bridge), float(accept_ppm), max(1, patience), max(1, max_strength),
-                       self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb,
+        return int(ils(rounds, max_pairs, max_half, share, int(self.can_bridge), float(accept_ppm), max(1, patience),
+                       max(1, max_strength), self.seq, self.pos, self.X, self.nb, self.nbd, self.cnb,
                        self.tid, self.blk, self.blo, self.bhi, self.pblk, self.bfirst, self.blast, self.tplace,
                        self.tstart, self.st, self.fc, self.queue, self.inq, self.buf, self.cur, self.best))
 
