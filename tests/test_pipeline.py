@@ -1,0 +1,112 @@
+"""Pipeline parts: config checks, seed fan-out, yaw from the top cap, verdict texts, selection, frame stepping."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arrange import verify
+from arrange.perception import Pieces
+from arrange.perception.locate import Piece
+from arrange.pipeline import DemoConfig, Seeds, _selector, _yaw_offset, estimate_yaw, prepare
+from arrange.record import _FrameWorld
+from arrange.scenes.chess import square_center
+from arrange.sim.camera_model import overhead_camera, project
+
+
+@pytest.mark.parametrize("kw,field", [
+    ({"demo": "go"}, "demo"),
+    ({"method": "simplex"}, "method"),
+    ({"seed": -1}, "seed"),
+    ({"time_limit": 0}, "time_limit"),
+    ({"target": "8/8/8/8/8/8/8/8"}, "target_fen"),
+    ({"target": "rnbqkbnr/pppppppp/8/8/8/8/PPPPPPPP/RNBQKBNQ"}, "target_fen"),
+    ({"demo": "packing", "n_objects": 31}, "n_objects"),
+    ({"demo": "conveyor", "n_groups": 0}, "n_sections"),
+])
+def test_config_errors_name_the_field(kw: dict, field: str) -> None:  # type: ignore[type-arg]
+    """Bad settings raise ValueError naming the field."""
+    with pytest.raises(ValueError, match=field):
+        DemoConfig(**kw)
+
+
+def test_seed_fans_out_reproducibly() -> None:
+    """One seed gives the same scene, noise and solver seeds every time; another seed differs."""
+    a, b, c = Seeds.of(3), Seeds.of(3), Seeds.of(4)
+    assert a.solver == b.solver and a.solver != c.solver
+    assert np.random.default_rng(a.scene).random() == np.random.default_rng(b.scene).random()
+    assert np.random.default_rng(a.scene).random() != np.random.default_rng(a.noise).random()
+    assert prepare(DemoConfig(seed=3)) == prepare(DemoConfig(seed=3))
+    assert prepare(DemoConfig(seed=3)).objects != prepare(DemoConfig(seed=4)).objects
+
+
+def test_yaw_offsets_of_the_shapes() -> None:
+    """A square's far points are its corners (45 degrees off its axes), a cross's its arm tips."""
+    assert _yaw_offset("red_cube", math.pi / 2) == pytest.approx(math.pi / 4, abs=1e-3)
+    assert _yaw_offset("yellow_cross", math.pi / 2) % (math.pi / 2) == pytest.approx(0.0, abs=1e-3)
+    assert _yaw_offset("blue_hexprism", math.pi / 3) == pytest.approx(math.pi / 6, abs=2e-3)
+
+
+@pytest.mark.parametrize("yaw", [0.1, 0.6, 1.2, -0.4])
+def test_estimate_yaw_of_a_projected_square_top(yaw: float) -> None:
+    """The top of a 2.9 cm cube at a known yaw, projected into the overhead camera, gives that yaw back."""
+    cam = overhead_camera()
+    g = np.linspace(-0.0145, 0.0145, 25)
+    x, y = np.meshgrid(g, g)
+    c, s = math.cos(yaw), math.sin(yaw)
+    pts = np.stack([0.45 + c * x.ravel() - s * y.ravel(), 0.3 + s * x.ravel() + c * y.ravel(),
+                    np.full(x.size, 0.029)], axis=1)
+    pr = project(pts, cam)
+    got = estimate_yaw(pr.uv, pr.depth, cam, "red_cube", math.pi / 2)
+    diff = (got - yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4
+    assert abs(diff) < math.radians(1.0)
+
+
+def test_board_differences_name_the_squares() -> None:
+    """A missing and a wrong piece are listed by square."""
+    diff = verify.board_differences("4k3/8/8/8/8/8/4P3/4K3", "4k3/8/8/8/8/8/4p3/8")
+    assert diff == ("e1: want wk, found nothing", "e2: want wp, found bp")
+    assert verify.board_differences("4k3/8/8/8/8/8/8/4K3", "4k3/8/8/8/8/8/8/4K3") == ()
+
+
+def test_slot_differences_count_unpacked_objects() -> None:
+    """A wrong class in a compartment and objects left out are both reported; a full packing is clean."""
+    spec = prepare(DemoConfig(demo="packing", seed=1, n_objects=6, n_classes=3))
+    empty = {s.name: None for s in spec.slots}
+    assert len(verify.slot_differences(spec, empty)) == 3
+    packed = dict(empty)
+    free = list(spec.slots)
+    for ob in spec.objects:
+        k = next(i for i, s in enumerate(free) if s.type == ob.type)
+        packed[free.pop(k).name] = ob.type
+    assert verify.slot_differences(spec, packed) == ()
+    name = next(n for n, t in packed.items() if t is not None)
+    other = next(s.type for s in spec.slots if s.type != packed[name])
+    wrong = dict(packed, **{name: other})
+    assert any(d.startswith(f"{name}: takes") for d in verify.slot_differences(spec, wrong))
+
+
+def test_selector_keeps_one_piece_per_free_square() -> None:
+    """With surplus pieces, only as many per type as there are free target squares, the nearest first."""
+    spec = prepare(DemoConfig(seed=0, target="4k3/8/8/8/8/8/4P3/4K3", scatter_all=True))
+    e1 = square_center("e1")
+    on_e1 = Piece("wk", (e1[0], e1[1]), e1[2], 0.085, 1.0, (0.0, 0.0))
+    near = Piece("wp", (0.5, -0.25), 0.0, 0.045, 1.0, (1.0, 0.0))
+    far = Piece("wp", (0.2, 0.6), 0.0, 0.045, 1.0, (2.0, 0.0))
+    bk = Piece("bk", (0.5, 0.3), 0.0, 0.085, 1.0, (3.0, 0.0))
+    pieces = Pieces((on_e1, near, far, bk))
+    select = _selector(pieces, spec)
+    xy = [p.xy for p in (near, far, bk)]
+    assert select(spec, xy, ["wp", "wp", "bk"]) == [0, 2]
+
+
+def test_frame_world_calls_back_every_k_steps() -> None:
+    """The recording world steps exactly as asked and calls back once per K steps across calls."""
+    seen: list[int] = []
+    with _FrameWorld(10, lambda w: seen.append(w.steps)) as w:
+        w.step(25)
+        w.step(7)
+        assert w.steps == 32
+    assert seen == [10, 20, 30]
