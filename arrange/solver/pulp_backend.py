@@ -75,7 +75,7 @@ def solve_arc_model(
     """Solve the arc model with the PuLP solver `params.solver` (CBC by default)."""
     model = ArcModel(problem)
     lp = pulp.LpProblem(problem.name or "arrange", pulp.LpMinimize)
-    x = [pulp.LpVariable(f"x{k}", 0, 1, cat=pulp.LpContinuous) for k in range(model.n_arcs)]
+    x = [lp.add_variable(f"x{k}", 0, 1, cat=pulp.LpContinuous) for k in range(model.n_arcs)]
     lp += pulp.lpSum(float(c) * v for c, v in zip(model.cost, x, strict=True))
     rows = model.rows
 
