@@ -287,9 +287,10 @@ class _Run:
         for st in plan.steps:
             one = Plan((st,), plan.travel_z, plan.start, plan.end, plan.name)
             log: StepLog = execute(self.world, self.arm, one, params, go_home=False).steps[0]
-            if log.outcome == "grasped" or (log.outcome == "ik_failure" and "slot" in log.message):
-                self.bad_slots.add(st.slot)  # no path into this slot: later rounds use another one
-            if log.outcome == "grasped":  # still held above the slot: put it back where it was picked
+            no_path = log.message.startswith(("no IK at the place pose", "no IK on the way to the slot"))
+            if no_path or log.message.startswith("the fingers did not let go"):
+                self.bad_slots.add(st.slot)  # no way into (or out of) this slot: later rounds use another one
+            if log.outcome == "grasped" and no_path:  # still held above the slot: put it back where it was
                 self.put_back(st, plan.travel_z, params)
             it = rec.problem.items[st.item]
             mr = MoveRecord(len(self.moves), rec.round, rec.section, st.item, st.placeholder, st.slot, it.type,
