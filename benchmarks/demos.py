@@ -11,15 +11,17 @@ interrupted benchmark still leaves its figures.
 from __future__ import annotations
 
 import argparse
+import json
 import platform
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from arrange.pipeline import DemoConfig, combined, run_demo
 
 OUT = Path(__file__).with_suffix(".md")
+ROWS = Path(__file__).with_suffix(".json")  # the rows behind the table, so that demos can be rerun one at a time
 STAGES = ("render", "perceive", "solve", "execute")
 
 
@@ -102,10 +104,17 @@ def main(argv: list[str] | None = None) -> int:
                                                                                             "conveyor"])
     ap.add_argument("--time-limit", type=float, default=20.0, help="solver limit per solve (default 20 s)")
     ap.add_argument("--no-write", action="store_true", help="print the table instead of writing demos.md")
+    ap.add_argument("--keep", action="store_true",
+                    help="keep the rows of the other demos from demos.json (rerun only --demos)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     rows: list[Row] = []
     planned = dict.fromkeys(args.demos, args.seeds)
+    if args.keep and ROWS.exists():
+        old = [Row(**d) for d in json.loads(ROWS.read_text())]
+        rows = [r for r in old if r.demo not in args.demos]
+        for r in rows:
+            planned[r.demo] = planned.get(r.demo, 0) + 1
     for demo in args.demos:
         for seed in range(args.seeds):
             row = run_one(demo, seed, args.time_limit)
@@ -115,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"tour {row.cost:.3f} m vs greedy {row.greedy:.3f} m {row.note}", flush=True)
             if not args.no_write:
                 OUT.write_text(table(rows, planned, time.perf_counter() - t0))
+                ROWS.write_text(json.dumps([asdict(r) for r in rows], indent=1) + "\n")
     text = table(rows, planned, time.perf_counter() - t0)
     if args.no_write:
         print(text)
