@@ -15,8 +15,12 @@ import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from arrange.problem import Problem, ProblemError, load, load_author_csv
+
+if TYPE_CHECKING:
+    from arrange.pipeline import DemoConfig
 
 EXIT_OK, EXIT_NO_TOUR, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -161,7 +165,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 DEMO_NAMES = {"chess": "chess", "pack": "packing", "conveyor": "conveyor"}
 
 
-def _demo_config(args: argparse.Namespace) -> object:
+def _demo_config(args: argparse.Namespace) -> DemoConfig:
     from arrange.pipeline import DemoConfig
     from arrange.scenes import chess
 

@@ -90,7 +90,10 @@ class FrameSink:
         """Start recording (after the scene is built) and book the render time on `clock`."""
         self._clock = clock
         if self.pngs:
-            (self.folder / "frames").mkdir(parents=True, exist_ok=True)
+            frames = self.folder / "frames"
+            frames.mkdir(parents=True, exist_ok=True)
+            for old in frames.glob("frame_*.png"):  # a rerun into the same folder starts a fresh sequence
+                old.unlink()
         if self.video:
             import imageio.v2 as imageio
 
