@@ -60,6 +60,22 @@ def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
         deadline = None if params.time_limit is None else t0 + params.time_limit
         # a short local search gives the upper bound and the MIP start
         budget = None if params.time_limit is None else 0.2 * params.time_limit
+        if method == "mip":
+            from arrange.solver.links import applies, solve_links
+
+            if applies(problem):
+                # one type, one section, n = m: the symmetric link model; a short search gives the
+                # upper bound for reduced-cost fixing and the first incumbent of the branch and cut
+                from arrange.solver.heuristic import HeuristicParams
+
+                hp = HeuristicParams(rounds=min(300, 3 * problem.n_items))
+                start = heuristic_tour(problem, seed=params.seed, time_limit=budget, params=hp) \
+                    if params.warm_start else None
+                res = solve_links(problem, params, start, deadline)
+                if res.tour is None:
+                    return _finish(problem, None, "error", res.bound, t0, method, res.message, res.stats)
+                return _finish(problem, res.tour, "optimal" if res.proven else "feasible", res.bound, t0, method,
+                               res.message, res.stats)
         start = heuristic_tour(problem, seed=params.seed, time_limit=budget) if params.warm_start else None
         if method == "mip":
             from arrange.solver.mip import solve_arc_model

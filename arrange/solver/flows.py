@@ -1,0 +1,111 @@
+"""Minimum cuts from one source to every other node of a small undirected capacitated graph.
+
+Used to separate subtour cuts: on an LP answer the flow from the start to any node is at most 2, so
+each max flow needs only a few augmenting paths (breadth-first, Edmonds-Karp). The kernel is a plain
+loop over arrays, compiled by numba when it is installed, ordinary Python otherwise (same results).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+_numba_njit: Any
+try:
+    from numba import njit as _numba_njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - numba is a core dependency, the fallback keeps the code usable
+    _numba_njit = None
+    HAVE_NUMBA = False
+
+
+def _jit(f: Callable[..., Any]) -> Callable[..., Any]:
+    """Compile `f` with numba (cached on disk) when available; otherwise return it unchanged."""
+    if _numba_njit is None:
+        return f
+    return _numba_njit(cache=True, nogil=True)(f)
+
+
+@_jit
+def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, skip):  # pragma: no cover - compiled
+    sides = np.zeros((max_cuts, n), dtype=np.bool_)
+    values = np.zeros(max_cuts)
+    count = 0
+    covered = skip.copy()
+    covered[src] = True
+    res = np.empty(len(cap))
+    parent = np.empty(n, dtype=np.int64)
+    queue = np.empty(n, dtype=np.int64)
+    for t in range(n):
+        if covered[t]:
+            continue
+        res[:] = cap
+        flow = 0.0
+        while True:
+            parent[:] = -1
+            parent[src] = -2
+            queue[0] = src
+            qh = 0
+            qt = 1
+            while qh < qt and parent[t] == -1:
+                a = queue[qh]
+                qh += 1
+                for k in range(indptr[a], indptr[a + 1]):
+                    b = head[k]
+                    if parent[b] == -1 and res[k] > 1e-12:
+                        parent[b] = k
+                        queue[qt] = b
+                        qt += 1
+            if parent[t] == -1 or flow >= limit:
+                break
+            push = np.inf
+            b = t
+            while b != src:
+                k = parent[b]
+                if res[k] < push:
+                    push = res[k]
+                b = head[rev[k]]
+            b = t
+            while b != src:
+                k = parent[b]
+                res[k] -= push
+                res[rev[k]] += push
+                b = head[rev[k]]
+            flow += push
+        if flow < limit:
+            for a in range(n):
+                sides[count, a] = parent[a] == -1
+            values[count] = flow
+            for a in range(n):
+                if sides[count, a]:
+                    covered[a] = True
+            count += 1
+            if count >= max_cuts:
+                break
+    return sides[:count], values[:count]
+
+
+def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: int, limit: float,
+                    max_cuts: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sink sides (bool rows over nodes) of min cuts src -> t below `limit`, and their values.
+
+    Nodes already on the sink side of a cut found are not tried again as sinks.
+    """
+    if not (len(u) == len(v) == len(w)):
+        raise ValueError("source_min_cuts: u, v and w must have the same length")
+    keep = u != v
+    a = np.concatenate([u[keep], v[keep]]).astype(np.int64)
+    b = np.concatenate([v[keep], u[keep]]).astype(np.int64)
+    c = np.concatenate([w[keep], w[keep]]).astype(float)
+    key = a * n + b
+    uniq, inv = np.unique(key, return_inverse=True)
+    cap = np.bincount(inv, weights=c, minlength=len(uniq))
+    tail = uniq // n
+    head = uniq % n
+    rev = np.searchsorted(uniq, head * n + tail)
+    indptr = np.searchsorted(tail, np.arange(n + 1)).astype(np.int64)
+    return _cuts_kernel(n, indptr, head.astype(np.int64), rev.astype(np.int64), cap, int(src), float(limit),
+                        int(max_cuts), np.zeros(n, dtype=np.bool_))

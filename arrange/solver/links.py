@@ -1,0 +1,573 @@
+"""Exact solve of the one-type, one-section, n = m problem as a symmetric tour on links, with HiGHS.
+
+With one type, one section and as many placeholders as items, every link item-placeholder may serve as
+a carry or as an empty move, so the tour is a Hamiltonian path start -> ... -> end on the bipartite
+graph items x placeholders (plus start-item and placeholder-end links): a symmetric TSP once a virtual
+link end-start closes it. Degree rows (2 at items and placeholders, 1 at start and end) and subtour cuts
+x(delta(S)) >= 2 (>= 1 when S holds the end) describe it; half the variables of the directed arc model.
+
+The solve: an LP over the k nearest candidate links and the heuristic tour's links; subtour cuts on
+fractional answers (support components, then exact min cuts after shrinking links at 1); pricing of all
+n*n links with the LP duals (links of negative reduced cost join, repeat); a Lagrangian bound that is valid
+at every round; fixing to zero every link whose reduced cost plus the bound exceeds the upper bound; then
+a best-first branch and cut on the surviving links (LP re-solves with subtour cuts, branching on the most
+fractional link, dives for incumbents, fixing again whenever the incumbent improves). `branching="highs"`
+runs HiGHS's MIP instead, interrupted whenever an incumbent holds subtours, cut, and restarted; on these
+models its root cut rounds cost seconds, so the own branch and cut is the default.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import highspy
+import numpy as np
+from scipy.sparse import coo_array
+from scipy.sparse.csgraph import connected_components
+
+from arrange.problem import Problem
+from arrange.solver.check import check
+from arrange.solver.flows import source_min_cuts
+from arrange.solver.mip import CutLoopResult, new_highs
+from arrange.solver.types import Move, SolveParams, Tour
+
+MS = highspy.HighsModelStatus
+VIOL = 1e-6  # a cut counts as violated when its left side is this far below its right side
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """Tunables of the link solver.
+
+    k: candidate links per node (nearest on the other side); max_add: most links priced in per round;
+    max_lp_rounds: LP solves before branching (and per branch-and-cut node); branching: "own" (branch and
+    cut here) or "highs" (HiGHS MIP with restarts, max_mip_rounds of them, mip_presolve and mip_options
+    passed on); max_nodes: branch-and-cut node limit; node_mincut_depth: nodes up to this depth separate
+    with exact min cuts, deeper ones with support components only; bb_options: HiGHS options for the
+    branch-and-cut LPs.
+    """
+
+    k: int = 8
+    max_add: int = 400
+    max_lp_rounds: int = 400
+    max_mip_rounds: int = 200
+    mip_presolve: bool = False
+    bb_options: tuple[tuple[str, bool | int | float | str], ...] = ()
+    branching: str = "own"
+    max_nodes: int = 100_000
+    node_mincut_depth: int = 0
+    mip_options: tuple[tuple[str, bool | int | float | str], ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.k < 1:
+            raise ValueError(f"k: expected at least 1, got {self.k!r}")
+        if self.max_add < 1:
+            raise ValueError(f"max_add: expected at least 1, got {self.max_add!r}")
+        if self.branching not in ("own", "highs"):
+            raise ValueError(f"branching: expected 'own' or 'highs', got {self.branching!r}")
+        if self.max_nodes < 1:
+            raise ValueError(f"max_nodes: expected at least 1, got {self.max_nodes!r}")
+        if self.max_lp_rounds < 1 or self.max_mip_rounds < 1:
+            raise ValueError(f"max_lp_rounds, max_mip_rounds: expected >= 1, got "
+                             f"{self.max_lp_rounds!r}, {self.max_mip_rounds!r}")
+
+
+def applies(problem: Problem) -> bool:
+    """True when the link model is exact: one type, one section, as many placeholders as items."""
+    return problem.is_single_type and len(problem.sections) == 1 and problem.n_items == problem.n_placeholders
+
+
+class LinkGraph:
+    """All links of a problem as flat arrays. Nodes: items 0..n-1, placeholders n..2n-1, start 2n, end 2n+1.
+
+    Link ids: item i - placeholder p is i*n + p, start - item i is n*n + i, placeholder p - end is n*n + n + p.
+    """
+
+    def __init__(self, problem: Problem) -> None:
+        if not applies(problem):
+            raise ValueError("link model: needs one type, one section and as many placeholders as items")
+        n = problem.n_items
+        self.problem = problem
+        self.n = n
+        self.n_nodes = 2 * n + 2
+        self.s, self.e = 2 * n, 2 * n + 1
+        items = np.arange(n)
+        self.u = np.concatenate([np.repeat(items, n), np.full(n, self.s), n + items])
+        self.v = np.concatenate([n + np.tile(items, n), items, np.full(n, self.e)])
+        self.cost = np.concatenate([np.asarray(problem.d_item_place, dtype=float).ravel(),
+                                    np.asarray(problem.d_start_item, dtype=float),
+                                    np.asarray(problem.d_place_end, dtype=float)])
+        self.n_links = len(self.cost)
+        self.rhs = np.concatenate([np.full(2 * n, 2.0), [1.0, 1.0]])
+
+    def candidates(self, k: int) -> np.ndarray:
+        """Link ids of the k nearest placeholders of every item and k nearest items of every placeholder,
+        plus every start and end link."""
+        n = self.n
+        d = np.asarray(self.problem.d_item_place)
+        k = min(k, n)
+        near_p = np.argpartition(d, k - 1, axis=1)[:, :k]
+        near_i = np.argpartition(d, k - 1, axis=0)[:k, :]
+        ids = np.concatenate([(np.arange(n)[:, None] * n + near_p).ravel(),
+                              (near_i * n + np.arange(n)[None, :]).ravel(),
+                              n * n + np.arange(2 * n)])
+        return np.unique(ids)
+
+    def tour_links(self, tour: Tour) -> np.ndarray:
+        """Link ids used by a tour."""
+        n = self.n
+        ids = [n * n + tour[0].item]
+        for k, mv in enumerate(tour):
+            ids.append(mv.item * n + mv.placeholder)
+            if k + 1 < len(tour):
+                ids.append(tour[k + 1].item * n + mv.placeholder)
+        ids.append(n * n + n + tour[-1].placeholder)
+        return np.asarray(ids, dtype=np.int64)
+
+    def links_to_tour(self, ids: np.ndarray) -> Tour | None:
+        """Walk the chosen links from start to end; None when they are not one path through every node."""
+        n = self.n
+        if len(ids) != 2 * n + 1:
+            return None
+        nbr: list[list[int]] = [[] for _ in range(self.n_nodes)]
+        for a, b in zip(self.u[ids].tolist(), self.v[ids].tolist(), strict=True):
+            nbr[a].append(b)
+            nbr[b].append(a)
+        if len(nbr[self.s]) != 1 or len(nbr[self.e]) != 1:
+            return None
+        prev, node = self.s, nbr[self.s][0]
+        moves: list[Move] = []
+        seen = 0
+        while node != self.e and seen <= self.n_nodes:
+            seen += 1
+            if len(nbr[node]) != 2:
+                return None
+            nxt = nbr[node][0] if nbr[node][1] == prev else nbr[node][1]
+            if node < n:
+                if not n <= nxt < 2 * n:
+                    return None
+                moves.append(Move(node, nxt - n))
+            prev, node = node, nxt
+        if node != self.e or len(moves) != n or len({m.item for m in moves}) != n:
+            return None
+        return tuple(moves)
+
+    def components(self, ids: np.ndarray, weight: np.ndarray) -> tuple[int, np.ndarray]:
+        """Connected parts of the links `ids` plus the virtual link end-start."""
+        u = np.concatenate([self.u[ids], [self.e]])
+        v = np.concatenate([self.v[ids], [self.s]])
+        w = np.concatenate([weight, [1.0]])
+        g = coo_array((w, (u, v)), shape=(self.n_nodes, self.n_nodes)).tocsr()
+        return connected_components(g, directed=False)
+
+    def separate(self, ids: np.ndarray, x: np.ndarray, max_cuts: int = 400) -> list[np.ndarray]:
+        """Node sets S (without start) whose subtour cut is violated by link values x on links ids."""
+        on = x > 1e-9
+        ids, x = ids[on], x[on]
+        ncomp, lab = self.components(ids, x)
+        if ncomp > 1:
+            return [lab == c for c in range(ncomp) if c != lab[self.s]][:max_cuts]
+        # shrink links at 1 (a most violated cut never separates their ends when both have degree 2)
+        u = np.concatenate([self.u[ids], [self.e]])
+        v = np.concatenate([self.v[ids], [self.s]])
+        w = np.concatenate([x, [1.0]])
+        one = w >= 1.0 - 1e-9
+        g1 = coo_array((np.ones(int(one.sum())), (u[one], v[one])), shape=(self.n_nodes, self.n_nodes))
+        n_sup, sup = connected_components(g1.tocsr(), directed=False)
+        if n_sup <= 2:
+            return []
+        su, sv = sup[u], sup[v]
+        src = int(sup[self.s])
+        sides, _ = source_min_cuts(n_sup, su, sv, w, src, 2.0 - VIOL, max_cuts)
+        found: list[np.ndarray] = []
+        keys: set[bytes] = set()
+        for side in sides:
+            node_side = side[sup]
+            cross = node_side[u] != node_side[v]
+            if float(w[cross].sum()) >= 2.0 - VIOL:
+                continue
+            key = np.packbits(node_side).tobytes()
+            if key not in keys:
+                keys.add(key)
+                found.append(node_side)
+        return found
+
+
+class _LinkLP:
+    """The HiGHS model over a growing set of link columns, with degree rows and subtour cut rows."""
+
+    def __init__(self, graph: LinkGraph, params: SolveParams, cols: np.ndarray) -> None:
+        self.g = graph
+        self.h = new_highs()
+        h = self.h
+        h.setOptionValue("output_flag", bool(params.verbose))
+        h.setOptionValue("threads", int(params.threads))
+        h.setOptionValue("random_seed", int(params.seed))
+        h.setOptionValue("mip_rel_gap", float(params.rel_gap))
+        h.setOptionValue("mip_abs_gap", 0.0 if params.rel_gap == 0.0 else 1e-6)
+        h.setOptionValue("presolve", "off")
+        nn = graph.n_nodes
+        h.addRows(nn, graph.rhs, graph.rhs, 0, np.zeros(nn, dtype=np.int32), np.zeros(0, dtype=np.int32),
+                  np.zeros(0))
+        self.cols = np.zeros(0, dtype=np.int64)
+        self.pos = np.full(graph.n_links, -1, dtype=np.int64)
+        self.cuts: list[np.ndarray] = []
+        self.cut_rhs: list[float] = []
+        self.add_cols(cols)
+
+    def add_cols(self, ids: np.ndarray) -> None:
+        """Add links as columns, with their entries in the degree rows and every cut they cross."""
+        ids = np.unique(ids[self.pos[ids] < 0])
+        if len(ids) == 0:
+            return
+        g = self.g
+        u, v = g.u[ids], g.v[ids]
+        nn = g.n_nodes
+        entries: list[list[int]] = [[int(a), int(b)] for a, b in zip(u.tolist(), v.tolist(), strict=True)]
+        if self.cuts:
+            masks = np.asarray(self.cuts)
+            cross = masks[:, u] != masks[:, v]  # cuts x links
+            for r, k in zip(*np.nonzero(cross), strict=True):
+                entries[int(k)].append(nn + int(r))
+        starts = np.zeros(len(ids), dtype=np.int32)
+        index: list[int] = []
+        for k, ent in enumerate(entries):
+            starts[k] = len(index)
+            index.extend(ent)
+        self.h.addCols(len(ids), g.cost[ids], np.zeros(len(ids)), np.ones(len(ids)), len(index), starts,
+                       np.asarray(index, dtype=np.int32), np.ones(len(index)))
+        self.pos[ids] = len(self.cols) + np.arange(len(ids))
+        self.cols = np.concatenate([self.cols, ids])
+
+    def add_cuts(self, sets: list[np.ndarray]) -> None:
+        """Add x(delta(S)) >= 2 (>= 1 when S holds the end) over the current columns."""
+        if not sets:
+            return
+        g = self.g
+        u, v = g.u[self.cols], g.v[self.cols]
+        starts = np.zeros(len(sets), dtype=np.int32)
+        index: list[np.ndarray] = []
+        lo = np.empty(len(sets))
+        total = 0
+        for k, s in enumerate(sets):
+            starts[k] = total
+            cols = np.flatnonzero(s[u] != s[v]).astype(np.int32)
+            index.append(cols)
+            total += len(cols)
+            lo[k] = 1.0 if s[g.e] else 2.0
+            self.cuts.append(s)
+            self.cut_rhs.append(float(lo[k]))
+        idx = np.concatenate(index) if index else np.zeros(0, dtype=np.int32)
+        self.h.addRows(len(sets), lo, np.full(len(sets), highspy.kHighsInf), len(idx), starts, idx,
+                       np.ones(len(idx)))
+
+    def x(self) -> np.ndarray:
+        return np.asarray(self.h.getSolution().col_value)
+
+    def price(self) -> tuple[np.ndarray, float]:
+        """Reduced costs of every link under the current row duals and the Lagrangian bound they give."""
+        g = self.g
+        dual = np.asarray(self.h.getSolution().row_dual)
+        nn = g.n_nodes
+        pi = dual[:nn]
+        rc = g.cost - pi[g.u] - pi[g.v]
+        value = float(pi @ g.rhs)
+        if self.cuts:
+            mu = np.maximum(dual[nn:], 0.0)
+            masks = np.asarray(self.cuts, dtype=float)
+            wv = mu @ masks
+            m = (masks * mu[:, None]).T @ masks
+            rc = rc - (wv[g.u] + wv[g.v] - 2.0 * m[g.u, g.v])
+            value += float(mu @ np.asarray(self.cut_rhs))
+        return rc, value + float(np.minimum(rc, 0.0).sum())
+
+
+def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: float, root_bound: float,
+                    root_rc: np.ndarray,
+                    deadline: float | None, lp_params: LinkParams, stats: dict[str, float]) -> CutLoopResult:
+    """Best-first branch and cut on the LP over the surviving links: subtour cuts at every node, branching
+    on the most fractional link, pruning by the incumbent; a node's LP answer that is one tour updates it."""
+    g, h = lp.g, lp.h
+    nc = len(lp.cols)
+    cur_hi = np.ones(nc)
+    cur_lo = np.zeros(nc)
+    root_rc_cols = root_rc[lp.cols]
+    heap: list[tuple[float, int, tuple[tuple[int, int], ...]]] = []
+    counter = 0
+    nodes = 0
+    message = ""
+    tol = 1e-9 * max(1.0, best_cost)
+    fixed_off = np.zeros(nc, dtype=bool)  # links ruled out by the root reduced costs under the incumbent
+    root_rc = root_rc_cols
+
+    def refix() -> None:
+        nonlocal fixed_off
+        fixed_off = root_bound + np.maximum(root_rc, 0.0) > best_cost + 1e-9
+
+    refix()
+    dive: tuple[float, tuple[tuple[int, int], ...]] | None = (root_bound, ())
+    while dive is not None or heap:
+        if nodes >= lp_params.max_nodes:
+            message = f"node limit {lp_params.max_nodes} reached"
+            break
+        if deadline is not None and time.perf_counter() >= deadline:
+            message = "time limit reached"
+            break
+        if dive is not None:
+            node_bound, fixes = dive
+            dive = None
+        else:
+            node_bound, _, fixes = heapq.heappop(heap)
+        if node_bound >= best_cost - tol:
+            continue
+        nodes += 1
+        lo = np.zeros(nc)
+        hi = np.where(fixed_off, 0.0, 1.0)
+        for c, val in fixes:
+            lo[c] = hi[c] = float(val)
+        if np.any(lo > hi):
+            continue
+        diff = np.flatnonzero((lo != cur_lo) | (hi != cur_hi)).astype(np.int32)
+        if len(diff):
+            h.changeColsBounds(len(diff), diff, lo[diff], hi[diff])
+            cur_lo, cur_hi = lo, hi
+        value = math.inf
+        x = np.zeros(0)
+        for _ in range(lp_params.max_lp_rounds):
+            h.run()
+            stats["simplex_iterations"] = stats.get("simplex_iterations", 0.0) + h.getInfo().simplex_iteration_count
+            if h.getModelStatus() != MS.kOptimal:
+                value = math.inf
+                break
+            stats["lp_rounds"] += 1
+            value = float(h.getInfo().objective_function_value)
+            if value >= best_cost - tol:
+                break
+            x = lp.x()
+            integral = bool(np.all(np.abs(x - np.rint(x)) < 1e-9))
+            if integral or len(fixes) > lp_params.node_mincut_depth:
+                on = x > 0.5 if integral else x > 1e-9
+                chosen = lp.cols[on]
+                ncomp, lab = g.components(chosen, x[on])
+                sets = [lab == c for c in range(ncomp) if c != lab[g.s]] if ncomp > 1 else []
+            else:
+                sets = g.separate(lp.cols, x)
+            if sets:
+                lp.add_cuts(sets)
+                stats["cuts"] += len(sets)
+                continue
+            break
+        if value >= best_cost - tol:
+            continue
+        frac = np.abs(x - 0.5)
+        j = int(np.argmin(frac))
+        if frac[j] > 0.5 - 1e-9:  # integral and one part: a tour
+            tour = g.links_to_tour(lp.cols[x > 0.5])
+            if tour is not None:
+                cost = check(problem, tour).cost
+                if cost < best_cost:
+                    best_tour, best_cost = tour, cost
+                    tol = 1e-9 * max(1.0, best_cost)
+                    refix()
+            continue
+        heapq.heappush(heap, (value, counter, (*fixes, (j, 0))))
+        counter += 1
+        dive = (value, (*fixes, (j, 1)))
+    stats["bb_nodes"] = float(nodes)
+    # reset the branching bounds so that the model is left as built
+    h.changeColsBounds(nc, np.arange(nc, dtype=np.int32), np.zeros(nc), np.ones(nc))
+    if dive is None and (not heap or all(b >= best_cost - tol for b, _, _ in heap)):
+        return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
+    open_bounds = [b for b, _, _ in heap] + ([dive[0]] if dive is not None else [])
+    bound = min(best_cost, max(root_bound, min(open_bounds)))
+    return CutLoopResult(best_tour, best_cost, bound, False, message, stats)
+
+
+def solve_links(
+    problem: Problem,
+    params: SolveParams,
+    incumbent: Tour | None,
+    deadline: float | None,
+    link_params: LinkParams | None = None,
+) -> CutLoopResult:
+    """Solve to proven optimality (or until `deadline`, a `time.perf_counter()` value)."""
+    lp_params = link_params or LinkParams()
+    t_start = time.perf_counter()
+    g = LinkGraph(problem)
+    stats: dict[str, float] = {"links": float(g.n_links), "cuts": 0.0, "lp_rounds": 0.0, "priced": 0.0,
+                               "mip_solves": 0.0, "mip_nodes": 0.0}
+    best_tour = incumbent
+    best_cost = check(problem, incumbent).cost if incumbent is not None else math.inf
+    cand = g.candidates(lp_params.k)
+    if incumbent is not None:
+        cand = np.union1d(cand, g.tour_links(incumbent))
+    lp = _LinkLP(g, params, cand)
+    h = lp.h
+    bound = -math.inf
+
+    def remaining() -> float | None:
+        return None if deadline is None else deadline - time.perf_counter()
+
+    def offer(tour: Tour | None) -> None:
+        nonlocal best_tour, best_cost
+        if tour is None:
+            return
+        cost = check(problem, tour).cost
+        if cost < best_cost - 1e-12:
+            best_tour, best_cost = tour, cost
+
+    # --- LP: cut and price until neither adds anything ---------------------
+    rc = np.zeros(0)
+    value = -math.inf
+    lp_done = False
+    for _ in range(lp_params.max_lp_rounds):
+        left = remaining()
+        if left is not None and left <= 0:
+            break
+        if left is not None:
+            h.setOptionValue("time_limit", max(left, 1e-3))
+        h.run()
+        if h.getModelStatus() != MS.kOptimal:
+            break
+        stats["lp_rounds"] += 1
+        x = lp.x()
+        sets = g.separate(lp.cols, x)
+        if sets:
+            lp.add_cuts(sets)
+            stats["cuts"] += len(sets)
+            continue
+        rc, value = lp.price()
+        bound = max(bound, value)
+        out = np.flatnonzero((rc < -1e-9) & (lp.pos < 0))
+        if len(out) == 0:
+            lp_done = True
+            offer(g.links_to_tour(lp.cols[x > 0.5]) if np.all(np.abs(x - np.rint(x)) < 1e-9) else None)
+            break
+        if len(out) > lp_params.max_add:
+            out = out[np.argsort(rc[out])[: lp_params.max_add]]
+        lp.add_cols(out)
+        stats["priced"] += len(out)
+    stats["lp_bound"] = bound
+    stats["ub"] = best_cost
+    stats["lp_seconds"] = time.perf_counter() - t_start
+    if best_tour is not None and bound >= best_cost - 1e-9 * max(1.0, best_cost):
+        return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
+    if not lp_done:
+        if best_tour is not None and (deadline is None or time.perf_counter() < deadline):
+            h.run()  # the duals must belong to the rows as they are now
+        if best_tour is None or h.getModelStatus() != MS.kOptimal:
+            return CutLoopResult(best_tour, best_cost, bound, False, "time limit reached", stats)
+        rc, value = lp.price()
+        bound = max(bound, value)
+    # reduced-cost fixing needs the bound and the reduced costs of one and the same dual answer
+    fix_value = value
+
+    # --- reduced-cost fixing against the incumbent, then a fresh model on the surviving links -------
+    if best_tour is not None:
+        keep = np.flatnonzero(fix_value + np.maximum(rc, 0.0) <= best_cost + 1e-9)
+    else:
+        keep = np.arange(g.n_links)
+    stats["kept_links"] = float(len(keep))
+    cuts = lp.cuts
+    lp = _LinkLP(g, params, keep)
+    h = lp.h
+    if lp_params.mip_presolve:
+        h.setOptionValue("presolve", "on")
+    for opt, val in lp_params.mip_options:
+        h.setOptionValue(opt, val)
+    lp.add_cuts(cuts)
+    for opt, val in lp_params.bb_options:
+        h.setOptionValue(opt, val)
+    if lp_params.branching == "own" and best_tour is not None:
+        res = _branch_and_cut(lp, problem, best_tour, best_cost, fix_value, rc, deadline, lp_params, stats)
+        stats["seconds"] = time.perf_counter() - t_start
+        return res
+    nc = len(lp.cols)
+    h.changeColsIntegrality(nc, np.arange(nc, dtype=np.int32), np.full(nc, highspy.HighsVarType.kInteger))
+
+    # --- MIP: interrupt on an incumbent with subtours, cut, restart ----------------
+    pending: list[np.ndarray] = []
+
+    def on_solution(e: Any) -> None:
+        xs = np.asarray(e.data_out.mip_solution)
+        chosen = lp.cols[xs[: len(lp.cols)] > 0.5]
+        ncomp, lab = g.components(chosen, np.ones(len(chosen)))
+        if ncomp > 1:
+            pending.extend(lab == c for c in range(ncomp) if c != lab[g.s])
+
+    def on_interrupt(e: Any) -> None:
+        e.interrupt(bool(pending))
+
+    h.cbMipSolution.subscribe(on_solution)
+    h.cbMipInterrupt.subscribe(on_interrupt)
+    message = ""
+    proven = False
+    try:
+        for _ in range(lp_params.max_mip_rounds):
+            left = remaining()
+            if left is not None and left <= 0:
+                message = "time limit reached"
+                break
+            if left is not None:
+                h.setOptionValue("time_limit", max(left, 1e-3))
+            if best_tour is not None:
+                xs = np.zeros(len(lp.cols))
+                xs[lp.pos[g.tour_links(best_tour)]] = 1.0
+                sol = highspy.HighsSolution()
+                sol.col_value = xs.tolist()
+                sol.value_valid = True
+                h.setSolution(sol)
+            pending.clear()
+            h.run()
+            stats["mip_solves"] += 1
+            status = h.getModelStatus()
+            info = h.getInfo()
+            stats["mip_nodes"] += float(info.mip_node_count)
+            tour = None
+            if info.primal_solution_status == 2:
+                xs = lp.x()
+                chosen = lp.cols[xs > 0.5]
+                tour = g.links_to_tour(chosen)
+                if tour is None:
+                    ncomp, lab = g.components(chosen, np.ones(len(chosen)))
+                    pending.extend(lab == c for c in range(ncomp) if c != lab[g.s])
+                offer(tour)
+            if pending:
+                uniq = {np.packbits(s).tobytes(): s for s in pending}
+                lp.add_cuts(list(uniq.values()))
+                stats["cuts"] += len(uniq)
+                pending.clear()
+                continue
+            run_bound = float(info.mip_dual_bound) if math.isfinite(info.mip_dual_bound) else -math.inf
+            if status == MS.kOptimal and tour is not None:
+                if best_cost < min(run_bound, bound) - 1e-7 * max(1.0, abs(run_bound)):
+                    message = "a tour cheaper than the bound: the solver's answer is not trusted"
+                    break
+                bound = max(bound, min(run_bound, best_cost))
+                proven = best_cost - bound <= max(1e-9 * max(1.0, best_cost), params.rel_gap * best_cost)
+                if not proven:
+                    message = "stopped at the requested relative gap"
+                break
+            if status == MS.kInfeasible and best_tour is not None:
+                # no tour cheaper than the incumbent on the surviving links: the incumbent is optimal
+                bound = best_cost
+                proven = True
+                break
+            if status in (MS.kTimeLimit, MS.kInterrupt):
+                bound = max(bound, min(run_bound, best_cost))
+                message = "time limit reached"
+                break
+            message = f"HiGHS stopped with status {h.modelStatusToString(status)}"
+            break
+        else:
+            message = f"no single tour after {lp_params.max_mip_rounds} cut rounds"
+    finally:
+        h.cbMipSolution.unsubscribe(on_solution)
+        h.cbMipInterrupt.unsubscribe(on_interrupt)
+    if best_tour is not None:
+        bound = min(bound, best_cost)
+    return CutLoopResult(best_tour, best_cost, bound, proven, message, stats)
