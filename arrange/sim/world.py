@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
+from xml.etree import ElementTree as ET
 
 import pybullet as pb
 import pybullet_data
@@ -25,6 +26,8 @@ class WorldConfig:
     table_thickness: float = 0.05
     table_friction: float = 0.6
     sleeping: bool = True  # let resting movable bodies sleep (skipped by the solver until touched)
+    contact_breaking: float = 0.005  # m, Bullet keeps contact points this far apart (its default 0.02
+    # makes a passing gripper wake and solve every neighbour within 2 cm, which is slow on a full board)
 
     def __post_init__(self) -> None:
         if not (0 < self.time_step <= 0.05):
@@ -35,10 +38,23 @@ class WorldConfig:
             lo, hi = getattr(self, name)
             if not lo < hi:
                 raise ValueError(f"{name}: expected (low, high) with low < high, got {(lo, hi)!r}")
+        if not (0 < self.contact_breaking <= 0.05):
+            raise ValueError(f"contact_breaking: expected a length in (0, 0.05] m, got {self.contact_breaking!r}")
         if not self.table_thickness > 0:
             raise ValueError(f"table_thickness: expected a positive thickness, got {self.table_thickness!r}")
         if not self.table_friction >= 0:
             raise ValueError(f"table_friction: expected a non-negative coefficient, got {self.table_friction!r}")
+
+
+def _rigid(urdf: Path) -> bool:
+    """True if a URDF has no moving joints. Fixed ones are then loaded as static rigid bodies, which
+    (unlike fixed-base multibodies) do not tie the objects resting on them into one simulation island:
+    touching one object on the board does not wake all the others."""
+    try:
+        root = ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError):
+        return False
+    return all(j.get("type", "fixed") == "fixed" for j in root.iter("joint"))
 
 
 class SimError(RuntimeError):
@@ -63,6 +79,7 @@ class World:
             fixedTimeStep=self.config.time_step,
             numSolverIterations=self.config.solver_iterations,
             deterministicOverlappingPairs=1,
+            contactBreakingThreshold=self.config.contact_breaking,
             physicsClientId=c,
         )
         pb.setGravity(0, 0, self.config.gravity, physicsClientId=c)
@@ -101,7 +118,8 @@ class World:
         try:
             body = pb.loadURDF(
                 str(found), list(pos), list(orn), useFixedBase=fixed, flags=flags,
-                globalScaling=scale, physicsClientId=self.client,
+                globalScaling=scale, useMaximalCoordinates=fixed and _rigid(found),
+                physicsClientId=self.client,
             )
         except pb.error as e:
             raise SimError(f"failed to load URDF {found}: {e}") from None
@@ -136,7 +154,8 @@ class World:
         )
         col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
         vis = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=(0.72, 0.58, 0.42, 1.0), physicsClientId=c)
-        body = pb.createMultiBody(0.0, col, vis, basePosition=centre, physicsClientId=c)
+        body = pb.createMultiBody(0.0, col, vis, basePosition=centre, useMaximalCoordinates=True,
+                                  physicsClientId=c)
         if body < 0:
             raise SimError("could not create the table body")
         pb.changeDynamics(body, -1, lateralFriction=cfg.table_friction, physicsClientId=c)
