@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
@@ -141,6 +140,7 @@ class RoundRecord:
     solution: Solution
     greedy_cost: float
     n_pieces: int
+    greedy_tour: tuple[Move, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -271,7 +271,7 @@ class _Run:
             raise RuntimeError(f"the solver found no tour ({sol.status}: {sol.message})")
         greedy = solve(prob, SolveParams(method="greedy"))
         rec = RoundRecord(rnd, section, prob, self.full_slot_indices(plan_spec, pp.slot_indices), sol, greedy.cost,
-                          n_pieces)
+                          n_pieces, greedy.tour)
         self.rounds.append(rec)
         return rec
 
@@ -515,7 +515,11 @@ def _run_conveyor(run: _Run, say: Callback) -> int:
 
 @dataclass(frozen=True)
 class CombinedTour:
-    """The main rounds as one problem (all groups as sections, every slot a placeholder) and one tour."""
+    """The main rounds as one problem (all groups as sections, every slot a placeholder) and one tour.
+
+    `cost` and `greedy_cost` are the sums over the rounds of each round's own tour (from the rest point
+    back to it: the arm returns between belt stops), so the solver and greedy are compared like for like.
+    """
 
     problem: Problem
     tour: tuple[Move, ...]
@@ -535,18 +539,19 @@ def combined(result: DemoResult) -> CombinedTour | None:
     spec = result.spec
     items: list[Item] = []
     tour: list[Move] = []
+    greedy: list[Move] = []
     for r in rounds:
         base = len(items)
         items += list(r.problem.items)
         tour += [Move(base + m.item, r.slot_indices[m.placeholder]) for m in r.solution.tour]
+        greedy += [Move(base + m.item, r.slot_indices[m.placeholder]) for m in r.greedy_tour]
     phs = tuple(Placeholder((s.pos[0], s.pos[1]), s.type) for s in spec.slots)
     prob = Problem(tuple(items), phs, spec.start, spec.end, f"{spec.name}_seed{result.config.seed}")
-    verdict = check(prob, tuple(tour))
-    from arrange.solver.greedy import greedy_tour
-
-    g = greedy_tour(prob)
-    statuses = Counter(r.solution.status for r in rounds)
-    status = "optimal" if set(statuses) == {"optimal"} else ("feasible" if statuses else "error")
-    bound = sum(r.solution.bound for r in rounds) if len(rounds) == 1 else math.nan
-    return CombinedTour(prob, tuple(tour), verdict.cost, g, check(prob, g).cost, bound, status,
-                        sum(r.solution.seconds for r in rounds))
+    if not check(prob, tuple(tour)).feasible:
+        raise RuntimeError("the rounds' tours do not join into one feasible tour")
+    statuses = {r.solution.status for r in rounds}
+    status = "optimal" if statuses == {"optimal"} else "feasible"
+    bounds = [r.solution.bound for r in rounds]
+    bound = sum(bounds) if all(math.isfinite(b) for b in bounds) else math.nan
+    return CombinedTour(prob, tuple(tour), sum(r.solution.cost for r in rounds), tuple(greedy),
+                        sum(r.greedy_cost for r in rounds), bound, status, sum(r.solution.seconds for r in rounds))
