@@ -529,10 +529,15 @@ class CombinedTour:
     bound: float
     status: str
     seconds: float
+    feasible: bool = True
 
 
 def combined(result: DemoResult) -> CombinedTour | None:
-    """Join the main rounds (one per belt stop) into one problem over all slots and one tour."""
+    """Join the main rounds (one per belt stop) into one problem over all slots and one tour.
+
+    When a move failed, a later belt stop may fill the same slot again: then the joined tour is not a
+    feasible tour of the joined problem (`feasible` says so); the per-round tours always are.
+    """
     rounds = result.main_rounds
     if not rounds:
         return None
@@ -547,11 +552,10 @@ def combined(result: DemoResult) -> CombinedTour | None:
         greedy += [Move(base + m.item, r.slot_indices[m.placeholder]) for m in r.greedy_tour]
     phs = tuple(Placeholder((s.pos[0], s.pos[1]), s.type) for s in spec.slots)
     prob = Problem(tuple(items), phs, spec.start, spec.end, f"{spec.name}_seed{result.config.seed}")
-    if not check(prob, tuple(tour)).feasible:
-        raise RuntimeError("the rounds' tours do not join into one feasible tour")
     statuses = {r.solution.status for r in rounds}
     status = "optimal" if statuses == {"optimal"} else "feasible"
     bounds = [r.solution.bound for r in rounds]
     bound = sum(bounds) if all(math.isfinite(b) for b in bounds) else math.nan
     return CombinedTour(prob, tuple(tour), sum(r.solution.cost for r in rounds), tuple(greedy),
-                        sum(r.greedy_cost for r in rounds), bound, status, sum(r.solution.seconds for r in rounds))
+                        sum(r.greedy_cost for r in rounds), bound, status, sum(r.solution.seconds for r in rounds),
+                        check(prob, tuple(tour)).feasible)

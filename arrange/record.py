@@ -172,7 +172,11 @@ def plot_tour(result: DemoResult, path: Path) -> bool:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.6), sharex=True, sharey=True)
+    xy = np.vstack([np.asarray(ct.problem.item_xy), np.asarray(ct.problem.place_xy)])
+    span_y, span_x = float(np.ptp(xy[:, 1])) + 0.1, float(np.ptp(xy[:, 0])) + 0.1
+    wide = span_y > 1.3 * span_x  # panels one above the other when the scene is much wider than deep
+    shape, size = ((2, 1), (10.0, 2 * 10.0 * span_x / span_y + 1.6)) if wide else ((1, 2), (12.0, 5.6))
+    fig, axes = plt.subplots(*shape, figsize=size, sharex=True, sharey=True)
     method = result.config.method
     label = "optimal" if ct.status == "optimal" else ct.status
     _draw(axes[0], ct, ct.tour, result, f"{method} ({label}): {ct.cost:.3f} m")
@@ -206,6 +210,7 @@ def solution_doc(result: DemoResult) -> dict[str, Any] | None:
         "seconds": round(ct.seconds, 4), "method": result.config.method,
         "tour": [[m.item, m.placeholder] for m in ct.tour],
         "greedy_cost": _num(ct.greedy_cost, 9),
+        "joined_tour_feasible": ct.feasible,
         "rounds": [{"round": r.round, "section": r.section, **r.solution.to_dict(),
                     "greedy_cost": _num(r.greedy_cost, 9), "placeholder_slots": list(r.slot_indices)}
                    for r in result.rounds],
