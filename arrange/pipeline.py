@@ -401,16 +401,17 @@ def prepare(config: DemoConfig) -> SceneSpec:
 
 
 def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: Any = None,
-             on_stage: Callback | None = None) -> DemoResult:
+             on_stage: Callback | None = None, spec: SceneSpec | None = None) -> DemoResult:
     """Run one demo end to end; never raises for a failed run (the result says what went wrong).
 
     `on_move(done, total, MoveRecord)` is called after every pick-and-place; `frame_sink` (from
     `arrange.record.FrameSink`) records presentation frames; `on_stage(text)` reports stage changes.
+    `spec` replaces the sampled scene (tests: a scene with some objects already in place).
     """
     clock = _Clock()
     seeds = Seeds.of(config.seed)
     scene = SCENES[config.demo]
-    spec = prepare(config)
+    spec = prepare(config) if spec is None else spec
     say = on_stage or (lambda text: None)
     t_all = time.perf_counter()
     world = frame_sink.world() if frame_sink is not None else World()

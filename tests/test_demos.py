@@ -119,3 +119,23 @@ def test_full_chess_set_up(tmp_path: Path) -> None:
     assert doc["final_state"]["perceived"] == chess.STARTING_BOARD_FEN
     assert doc["final_state"]["ground_truth"] == chess.STARTING_BOARD_FEN
     assert code == 0
+
+
+def test_objects_already_in_place_are_left_alone() -> None:
+    """Pieces that already stand on their target squares are perceived as placed and not moved again."""
+    from dataclasses import replace
+
+    from arrange.pipeline import DemoConfig, prepare, run_demo
+    from arrange.scenes.chess import square_center
+    from arrange.scenes.spec import SceneObject
+
+    cfg = DemoConfig(seed=4, target="4k3/8/8/8/8/8/3P4/3QK3", time_limit=10)
+    spec = prepare(cfg)
+    objs = list(spec.objects)
+    done = {"wq": "d1", "bk": "e8"}
+    for k, ob in enumerate(objs):
+        if ob.type in done:
+            objs[k] = SceneObject(ob.type, square_center(done.pop(ob.type)), 0.0)
+    result = run_demo(cfg, spec=replace(spec, objects=tuple(objs)))
+    assert result.correct
+    assert sorted(m.type for m in result.moves) == ["wk", "wp"]
