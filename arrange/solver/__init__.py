@@ -68,7 +68,8 @@ def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
                 # upper bound for reduced-cost fixing and the first incumbent of the branch and cut
                 from arrange.solver.heuristic import HeuristicParams
 
-                hp = HeuristicParams(rounds=min(300, 3 * problem.n_items))
+                n = problem.n_items
+                hp = HeuristicParams(rounds=int(min(1000, max(60, n * n / 16))))
                 start = heuristic_tour(problem, seed=params.seed, time_limit=budget, params=hp) \
                     if params.warm_start else None
                 res = solve_links(problem, params, start, deadline)

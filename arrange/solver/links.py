@@ -21,7 +21,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import highspy
@@ -60,6 +60,11 @@ class LinkParams:
     branching: str = "own"
     max_nodes: int = 100_000
     node_mincut_depth: int = 0
+    strong_depth: int = 4
+    probe_nodes: int = 0
+    probe_share: float = 0.3
+    strong_candidates: int = 4
+    strong_growth: float = 16.0
     mip_options: tuple[tuple[str, bool | int | float | str], ...] = ()
 
     def __post_init__(self) -> None:
@@ -279,37 +284,43 @@ class _LinkLP:
         if self.cuts:
             mu = np.maximum(dual[nn:], 0.0)
             masks = np.asarray(self.cuts, dtype=float)
-            wv = mu @ masks
-            m = (masks * mu[:, None]).T @ masks
+            # einsum, not BLAS: a threaded BLAS call on these small matrices costs tens of ms on a busy machine
+            wv = np.einsum("k,ki->i", mu, masks)
+            m = np.einsum("ki,kj->ij", masks * mu[:, None], masks)
             rc = rc - (wv[g.u] + wv[g.v] - 2.0 * m[g.u, g.v])
             value += float(mu @ np.asarray(self.cut_rhs))
         return rc, value + float(np.minimum(rc, 0.0).sum())
 
 
+Node = tuple[float, int, int, np.ndarray, np.ndarray]  # bound, tie-break, depth, fixed columns, their values
+
+
 def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: float, root_bound: float,
                     root_rc: np.ndarray,
                     deadline: float | None, lp_params: LinkParams, stats: dict[str, float]) -> CutLoopResult:
-    """Best-first branch and cut on the LP over the surviving links: subtour cuts at every node, branching
-    on the most fractional link, pruning by the incumbent; a node's LP answer that is one tour updates it."""
+    """Best-first branch and cut on the LP over the surviving links: subtour cuts at every node, strong
+    branching near the root, then the most fractional link; reduced-cost fixing at every node; dives
+    for incumbents; pruning by the incumbent. A node's LP answer that is one tour updates the incumbent."""
     g, h = lp.g, lp.h
     nc = len(lp.cols)
     cur_hi = np.ones(nc)
     cur_lo = np.zeros(nc)
     root_rc_cols = root_rc[lp.cols]
-    heap: list[tuple[float, int, tuple[tuple[int, int], ...]]] = []
+    heap: list[Node] = []
     counter = 0
     nodes = 0
     message = ""
     tol = 1e-9 * max(1.0, best_cost)
     fixed_off = np.zeros(nc, dtype=bool)  # links ruled out by the root reduced costs under the incumbent
-    root_rc = root_rc_cols
+    empty_i = np.zeros(0, dtype=np.int64)
+    empty_v = np.zeros(0)
 
     def refix() -> None:
         nonlocal fixed_off
-        fixed_off = root_bound + np.maximum(root_rc, 0.0) > best_cost + 1e-9
+        fixed_off = root_bound + np.maximum(root_rc_cols, 0.0) > best_cost + 1e-9
 
     refix()
-    dive: tuple[float, tuple[tuple[int, int], ...]] | None = (root_bound, ())
+    dive: Node | None = (root_bound, -1, 0, empty_i, empty_v)
     while dive is not None or heap:
         if nodes >= lp_params.max_nodes:
             message = f"node limit {lp_params.max_nodes} reached"
@@ -318,28 +329,28 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: f
             message = "time limit reached"
             break
         if dive is not None:
-            node_bound, fixes = dive
-            dive = None
+            node, dive = dive, None
         else:
-            node_bound, _, fixes = heapq.heappop(heap)
+            node = heapq.heappop(heap)
+        node_bound, _, depth, fix_i, fix_v = node
         if node_bound >= best_cost - tol:
             continue
         nodes += 1
         lo = np.zeros(nc)
         hi = np.where(fixed_off, 0.0, 1.0)
-        for c, val in fixes:
-            lo[c] = hi[c] = float(val)
-        if np.any(lo > hi):
-            continue
+        lo[fix_i] = fix_v
+        if np.any(hi[fix_i] < fix_v):
+            continue  # a link fixed to 1 here was ruled out since
+        hi[fix_i] = fix_v
         diff = np.flatnonzero((lo != cur_lo) | (hi != cur_hi)).astype(np.int32)
         if len(diff):
             h.changeColsBounds(len(diff), diff, lo[diff], hi[diff])
             cur_lo, cur_hi = lo, hi
         value = math.inf
         x = np.zeros(0)
+        clean = False
         for _ in range(lp_params.max_lp_rounds):
             h.run()
-            stats["simplex_iterations"] = stats.get("simplex_iterations", 0.0) + h.getInfo().simplex_iteration_count
             if h.getModelStatus() != MS.kOptimal:
                 value = math.inf
                 break
@@ -349,7 +360,7 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: f
                 break
             x = lp.x()
             integral = bool(np.all(np.abs(x - np.rint(x)) < 1e-9))
-            if integral or len(fixes) > lp_params.node_mincut_depth:
+            if integral or depth > lp_params.node_mincut_depth:
                 on = x > 0.5 if integral else x > 1e-9
                 chosen = lp.cols[on]
                 ncomp, lab = g.components(chosen, x[on])
@@ -360,6 +371,7 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: f
                 lp.add_cuts(sets)
                 stats["cuts"] += len(sets)
                 continue
+            clean = True
             break
         if value >= best_cost - tol:
             continue
@@ -374,15 +386,51 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: f
                     tol = 1e-9 * max(1.0, best_cost)
                     refix()
             continue
-        heapq.heappush(heap, (value, counter, (*fixes, (j, 0))))
-        counter += 1
-        dive = (value, (*fixes, (j, 1)))
+        if clean:
+            # reduced-cost fixing for the subtree: the node's duals bound every tour below it
+            d = np.asarray(h.getSolution().col_dual)
+            slack = best_cost - value
+            free = (cur_lo == 0.0) & (cur_hi == 1.0)
+            off = np.flatnonzero(free & (d > slack + 1e-9))
+            on1 = np.flatnonzero(free & (d < -slack - 1e-9))
+            if len(off) or len(on1):
+                fix_i = np.concatenate([fix_i, off, on1])
+                fix_v = np.concatenate([fix_v, np.zeros(len(off)), np.ones(len(on1))])
+                stats["node_fixed"] = stats.get("node_fixed", 0.0) + len(off) + len(on1)
+        child = {0: value, 1: value}
+        # strong branching near the root, and deeper as the tree grows (hard instances repay it)
+        if depth < lp_params.strong_depth + int(math.log2(1.0 + nodes / lp_params.strong_growth)):
+            # strong branching: try both children of the few most fractional links, keep the link whose
+            # weaker child is strongest; the children's LP values are valid bounds for them
+            cands = np.argsort(frac)[: lp_params.strong_candidates]
+            cands = cands[frac[cands] < 0.5 - 1e-9]
+            best_score = -math.inf
+            for c in cands.tolist():
+                z = {}
+                for val in (0, 1):
+                    h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([float(val)]),
+                                       np.array([float(val)]))
+                    h.run()
+                    stats["strong_lps"] = stats.get("strong_lps", 0.0) + 1
+                    ok = h.getModelStatus() == MS.kOptimal
+                    z[val] = float(h.getInfo().objective_function_value) if ok else math.inf
+                h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([cur_lo[c]]), np.array([cur_hi[c]]))
+                weak, strong = min(z[0], z[1]), max(z[0], z[1])
+                score = weak * 1e3 + (strong if math.isfinite(strong) else 1e6)
+                if score > best_score:
+                    best_score, j, child = score, c, {0: max(value, z[0]), 1: max(value, z[1])}
+        if child[0] < best_cost - tol:
+            heapq.heappush(heap, (child[0], counter, depth + 1, np.append(fix_i, j), np.append(fix_v, 0.0)))
+            counter += 1
+        if child[1] < best_cost - tol:
+            dive = (child[1], counter, depth + 1, np.append(fix_i, j), np.append(fix_v, 1.0))
+            counter += 1
     stats["bb_nodes"] = float(nodes)
     # reset the branching bounds so that the model is left as built
     h.changeColsBounds(nc, np.arange(nc, dtype=np.int32), np.zeros(nc), np.ones(nc))
-    if dive is None and (not heap or all(b >= best_cost - tol for b, _, _ in heap)):
+    if dive is None and all(nd[0] >= best_cost - tol for nd in heap):
         return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
-    open_bounds = [b for b, _, _ in heap] + ([dive[0]] if dive is not None else [])
+    open_bounds = [nd[0] for nd in heap] + ([dive[0]] if dive is not None else [])
     bound = min(best_cost, max(root_bound, min(open_bounds)))
     return CutLoopResult(best_tour, best_cost, bound, False, message, stats)
 
@@ -465,6 +513,22 @@ def solve_links(
         bound = max(bound, value)
     # reduced-cost fixing needs the bound and the reduced costs of one and the same dual answer
     fix_value = value
+
+    # --- a probe: branch and cut on the links of smallest reduced cost, for a better incumbent -------
+    if lp_params.branching == "own" and best_tour is not None and lp_params.probe_nodes > 0:
+        gap = best_cost - fix_value
+        small = np.flatnonzero(np.maximum(rc, 0.0) <= lp_params.probe_share * gap + 1e-9)
+        small = np.union1d(small, g.tour_links(best_tour))
+        plp = _LinkLP(g, params, small)
+        plp.add_cuts(lp.cuts)
+        probe_stats = {"lp_rounds": 0.0, "cuts": 0.0}
+        pres = _branch_and_cut(plp, problem, best_tour, best_cost, fix_value, rc, deadline,
+                               replace(lp_params, max_nodes=lp_params.probe_nodes), probe_stats)
+        stats["probe_nodes"] = probe_stats.get("bb_nodes", 0.0)
+        stats["probe_links"] = float(len(small))
+        if pres.tour is not None and pres.cost < best_cost:
+            best_tour, best_cost = pres.tour, pres.cost
+        stats["probe_ub"] = best_cost
 
     # --- reduced-cost fixing against the incumbent, then a fresh model on the surviving links -------
     if best_tour is not None:
