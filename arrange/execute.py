@@ -25,8 +25,8 @@ class ExecuteParams:
     """Tunables of execution: speeds (m/s), grasp checks, retries and small offsets (m)."""
 
     transit_speed: float = 1.0  # empty and carrying moves at travel height
-    approach_speed: float = 0.6  # descending to grip and lifting
-    place_speed: float = 0.45  # lowering onto the slot
+    approach_speed: float = 0.35  # descending to grip and lifting (faster short lines lag, and take
+    place_speed: float = 0.3  # lowering onto the slot                 as long once they have settled)
     retreat_speed: float = 0.8
     place_gap: float = 0.002  # m, object base above the slot surface when released
     hold_fraction: float = 0.5  # held if the finger gap stays above this fraction of the expected width
@@ -36,7 +36,7 @@ class ExecuteParams:
     grip_settle_steps: int = 6  # steps to let the squeeze build before lifting
     release_settle_steps: int = 4
     release_tolerance: float = 0.003  # m, the gap must come this close to the release width
-    flat_without_anchor: bool = True  # grip flat faces without friction anchors (less locking, more creep)
+    flat_without_anchor: bool = False  # grip flat faces without friction anchors (no lock risk, but they creep)
     release_retries: int = 3  # attempts to free fingers locked on the object
     release_wiggle: float = 0.08  # rad, wrist turn used to break a locked contact
     final_settle_steps: int = 30  # after the last step, before returning
@@ -149,7 +149,7 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
 
     # go above the object, opening the fingers on the way
     arm.set_fingers(st.open_width)
-    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
+    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, arc=True))
     if r.ik_failures:
         return log("ik_failure", 0, f"no IK above the pick point {st.pick[:2]}")
     held = False
