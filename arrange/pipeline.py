@@ -206,6 +206,7 @@ class _Run:
         self.last: Pieces | None = None  # the latest reading, while nothing has moved since
         self.parked = False
         self.bad_slots: set[str] = set()
+        self.filled: set[str] = set()  # slots where a move of this run ended "placed"
         self.yaws: dict[tuple[float, float], float] = {}  # pixel of a detection -> its yaw (non-round kinds)
 
     # --- stages --------------------------------------------------------------
@@ -252,11 +253,14 @@ class _Run:
             self.parked = False
             self.clock.add("execute", time.perf_counter() - t0)
 
-    def usable_spec(self) -> SceneSpec:
-        """The scene without the slots where placing failed for want of a path (they stay free, unused)."""
-        if not self.bad_slots:
+    def usable_spec(self, without_filled: bool = False) -> SceneSpec:
+        """The scene without the slots where placing failed for want of a path (they stay free, unused),
+        and with `without_filled` also without the slots this run has filled (the conveyor's later groups
+        go into the compartments left, as `conveyor.free_slots` intends)."""
+        skip = self.bad_slots | (self.filled if without_filled else set())
+        if not skip:
             return self.spec
-        return replace(self.spec, slots=tuple(s for s in self.spec.slots if s.name not in self.bad_slots))
+        return replace(self.spec, slots=tuple(s for s in self.spec.slots if s.name not in skip))
 
     def full_slot_indices(self, plan_spec: SceneSpec, idx: tuple[int, ...]) -> tuple[int, ...]:
         names = {s.name: k for k, s in enumerate(self.spec.slots)}
@@ -287,6 +291,8 @@ class _Run:
         for st in plan.steps:
             one = Plan((st,), plan.travel_z, plan.start, plan.end, plan.name)
             log: StepLog = execute(self.world, self.arm, one, params, go_home=False).steps[0]
+            if log.outcome == "placed":
+                self.filled.add(st.slot)
             no_path = log.message.startswith(("no IK at the place pose", "no IK on the way to the slot"))
             if no_path or log.message.startswith("the fingers did not let go"):
                 self.bad_slots.add(st.slot)  # no way into (or out of) this slot: later rounds use another one
@@ -493,11 +499,11 @@ def _run_conveyor(run: _Run, say: Callback) -> int:
         pieces = run.perceive()
         for rnd in range(run.cfg.repair_rounds + 1):
             if rnd > 0:
-                if not _still_to_do(run.usable_spec(), pieces, region):
+                if not _still_to_do(run.usable_spec(without_filled=True), pieces, region):
                     break
                 say(f"group {s}: repair round {rnd}")
                 pieces = Pieces(pieces.pieces, ())
-            plan_spec = run.usable_spec()
+            plan_spec = run.usable_spec(without_filled=True)
             pp = problem_from_pieces(plan_spec, pieces, section=s, region=region)
             if rnd == 0:
                 found += len(pp.items)
