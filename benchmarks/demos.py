@@ -68,7 +68,7 @@ def table(rows: list[Row], planned: dict[str, int], seconds: float) -> str:
              "No frames rendered. Demos at their defaults: chess = full 32-piece standard start; packing = 12 objects",
              "of 4 classes; conveyor = 12 objects, 4 classes, 3 belt stops.", "",
              f"Machine: {platform.machine()}, 2 cores shared with other work, Python {platform.python_version()}; "
-             f"benchmark wall {seconds:.0f} s.", "",
+             f"{sum(r.wall for r in rows):.0f} s of runs in the table (last invocation {seconds:.0f} s).", "",
              "| demo | runs | correct | median wall s | max wall s | render s | perceive s | solve s | execute s | "
              "tour / greedy | moves placed |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
