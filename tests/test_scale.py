@@ -134,3 +134,12 @@ def test_time_limit_on_200_reports_a_valid_bound(data_dir: Path):
     assert sol.status in ("optimal", "feasible")
     assert check(p, sol.tour).feasible
     assert sol.bound <= sol.cost + 1e-9
+
+
+def test_cold_start_on_32_pairs_matches_warm_start(data_dir: Path):
+    """Without a heuristic start (greedy links keep the first LP feasible) the same optimum is proven."""
+    p = load_author_all(data_dir / "author_jra" / "experimental_n_32_ic_data.csv")[1003]
+    warm = solve(p, SolveParams(method="mip"))
+    cold = solve(p, SolveParams(method="mip", warm_start=False))
+    assert warm.status == cold.status == "optimal"
+    assert cold.cost == pytest.approx(warm.cost, rel=1e-9)

@@ -32,6 +32,7 @@ from scipy.sparse.csgraph import connected_components
 from arrange.problem import Problem
 from arrange.solver.check import check
 from arrange.solver.flows import source_min_cuts
+from arrange.solver.greedy import greedy_tour
 from arrange.solver.mip import CutLoopResult, new_highs
 from arrange.solver.types import Move, SolveParams, Tour
 
@@ -220,55 +221,80 @@ class _LinkLP:
                   np.zeros(0))
         self.cols = np.zeros(0, dtype=np.int64)
         self.pos = np.full(graph.n_links, -1, dtype=np.int64)
-        self.cuts: list[np.ndarray] = []
+        self.masks: list[np.ndarray] = []  # node masks of the cut rows (a row may sum several)
+        self.mask_row: list[int] = []  # the cut row of each mask
         self.cut_rhs: list[float] = []
         self.add_cols(cols)
 
     def add_cols(self, ids: np.ndarray) -> None:
-        """Add links as columns, with their entries in the degree rows and every cut they cross."""
+        """Add links as columns, with their entries in the degree rows and every cut row they cross."""
         ids = np.unique(ids[self.pos[ids] < 0])
         if len(ids) == 0:
             return
         g = self.g
         u, v = g.u[ids], g.v[ids]
         nn = g.n_nodes
-        entries: list[list[int]] = [[int(a), int(b)] for a, b in zip(u.tolist(), v.tolist(), strict=True)]
-        if self.cuts:
-            masks = np.asarray(self.cuts)
-            cross = masks[:, u] != masks[:, v]  # cuts x links
+        entries: list[dict[int, float]] = [{int(a): 1.0, int(b): 1.0} for a, b in zip(u.tolist(), v.tolist(),
+                                                                                      strict=True)]
+        if self.masks:
+            masks = np.asarray(self.masks)
+            cross = masks[:, u] != masks[:, v]  # masks x links
             for r, k in zip(*np.nonzero(cross), strict=True):
-                entries[int(k)].append(nn + int(r))
+                row = nn + self.mask_row[int(r)]
+                ent = entries[int(k)]
+                ent[row] = ent.get(row, 0.0) + 1.0
         starts = np.zeros(len(ids), dtype=np.int32)
         index: list[int] = []
+        value: list[float] = []
         for k, ent in enumerate(entries):
             starts[k] = len(index)
-            index.extend(ent)
+            index.extend(ent.keys())
+            value.extend(ent.values())
         self.h.addCols(len(ids), g.cost[ids], np.zeros(len(ids)), np.ones(len(ids)), len(index), starts,
-                       np.asarray(index, dtype=np.int32), np.ones(len(index)))
+                       np.asarray(index, dtype=np.int32), np.asarray(value))
         self.pos[ids] = len(self.cols) + np.arange(len(ids))
         self.cols = np.concatenate([self.cols, ids])
 
-    def add_cuts(self, sets: list[np.ndarray]) -> None:
-        """Add x(delta(S)) >= 2 (>= 1 when S holds the end) over the current columns."""
-        if not sets:
+    def add_rows(self, rows: list[tuple[list[np.ndarray], float]]) -> None:
+        """Add rows sum over masks M of x(delta(M)) >= rhs (node masks of the graph with the virtual link
+        end-start; its constant share is moved to the right side here)."""
+        if not rows:
             return
         g = self.g
         u, v = g.u[self.cols], g.v[self.cols]
-        starts = np.zeros(len(sets), dtype=np.int32)
+        starts = np.zeros(len(rows), dtype=np.int32)
         index: list[np.ndarray] = []
-        lo = np.empty(len(sets))
+        value: list[np.ndarray] = []
+        lo = np.empty(len(rows))
         total = 0
-        for k, s in enumerate(sets):
+        for k, (masks, rhs) in enumerate(rows):
             starts[k] = total
-            cols = np.flatnonzero(s[u] != s[v]).astype(np.int32)
+            count = np.zeros(len(self.cols))
+            for m in masks:
+                count += m[u] != m[v]
+                self.masks.append(m)
+                self.mask_row.append(len(self.cut_rhs))
+            cols = np.flatnonzero(count).astype(np.int32)
             index.append(cols)
+            value.append(count[cols])
             total += len(cols)
-            lo[k] = 1.0 if s[g.e] else 2.0
-            self.cuts.append(s)
+            lo[k] = rhs - sum(float(m[g.s] != m[g.e]) for m in masks)
             self.cut_rhs.append(float(lo[k]))
         idx = np.concatenate(index) if index else np.zeros(0, dtype=np.int32)
-        self.h.addRows(len(sets), lo, np.full(len(sets), highspy.kHighsInf), len(idx), starts, idx,
-                       np.ones(len(idx)))
+        val = np.concatenate(value) if value else np.zeros(0)
+        self.h.addRows(len(rows), lo, np.full(len(rows), highspy.kHighsInf), len(idx), starts, idx, val)
+
+    def add_cuts(self, sets: list[np.ndarray]) -> None:
+        """Add subtour cuts x(delta(S)) >= 2 (>= 1 over real links when S holds the end)."""
+        self.add_rows([([s], 2.0) for s in sets])
+
+    def rows(self) -> list[tuple[list[np.ndarray], float]]:
+        """The cut rows as (masks, right side before the virtual-link share), to rebuild them elsewhere."""
+        out: list[tuple[list[np.ndarray], float]] = [([], rhs) for rhs in self.cut_rhs]
+        for m, r in zip(self.masks, self.mask_row, strict=True):
+            out[r][0].append(m)
+        g = self.g
+        return [(ms, rhs + sum(float(m[g.s] != m[g.e]) for m in ms)) for ms, rhs in out]
 
     def x(self) -> np.ndarray:
         return np.asarray(self.h.getSolution().col_value)
@@ -281,14 +307,15 @@ class _LinkLP:
         pi = dual[:nn]
         rc = g.cost - pi[g.u] - pi[g.v]
         value = float(pi @ g.rhs)
-        if self.cuts:
+        if self.masks:
             mu = np.maximum(dual[nn:], 0.0)
-            masks = np.asarray(self.cuts, dtype=float)
+            masks = np.asarray(self.masks, dtype=float)
+            mu_m = mu[np.asarray(self.mask_row)]
             # einsum, not BLAS: a threaded BLAS call on these small matrices costs tens of ms on a busy machine
-            wv = np.einsum("k,ki->i", mu, masks)
-            m = np.einsum("ki,kj->ij", masks * mu[:, None], masks)
+            wv = np.einsum("k,ki->i", mu_m, masks)
+            m = np.einsum("ki,kj->ij", masks * mu_m[:, None], masks)
             rc = rc - (wv[g.u] + wv[g.v] - 2.0 * m[g.u, g.v])
-            value += float(mu @ np.asarray(self.cut_rhs))
+            value += float(np.dot(mu, np.asarray(self.cut_rhs)))
         return rc, value + float(np.minimum(rc, 0.0).sum())
 
 
@@ -451,8 +478,8 @@ def solve_links(
     best_tour = incumbent
     best_cost = check(problem, incumbent).cost if incumbent is not None else math.inf
     cand = g.candidates(lp_params.k)
-    if incumbent is not None:
-        cand = np.union1d(cand, g.tour_links(incumbent))
+    # a tour's links keep the first LP feasible: the incumbent's, or else the greedy tour's
+    cand = np.union1d(cand, g.tour_links(incumbent if incumbent is not None else greedy_tour(problem)))
     lp = _LinkLP(g, params, cand)
     h = lp.h
     bound = -math.inf
@@ -520,7 +547,7 @@ def solve_links(
         small = np.flatnonzero(np.maximum(rc, 0.0) <= lp_params.probe_share * gap + 1e-9)
         small = np.union1d(small, g.tour_links(best_tour))
         plp = _LinkLP(g, params, small)
-        plp.add_cuts(lp.cuts)
+        plp.add_rows(lp.rows())
         probe_stats = {"lp_rounds": 0.0, "cuts": 0.0}
         pres = _branch_and_cut(plp, problem, best_tour, best_cost, fix_value, rc, deadline,
                                replace(lp_params, max_nodes=lp_params.probe_nodes), probe_stats)
@@ -536,14 +563,14 @@ def solve_links(
     else:
         keep = np.arange(g.n_links)
     stats["kept_links"] = float(len(keep))
-    cuts = lp.cuts
+    cuts = lp.rows()
     lp = _LinkLP(g, params, keep)
     h = lp.h
     if lp_params.mip_presolve:
         h.setOptionValue("presolve", "on")
     for opt, val in lp_params.mip_options:
         h.setOptionValue(opt, val)
-    lp.add_cuts(cuts)
+    lp.add_rows(cuts)
     for opt, val in lp_params.bb_options:
         h.setOptionValue(opt, val)
     if lp_params.branching == "own" and best_tour is not None:
