@@ -149,7 +149,7 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
 
     # go above the object, opening the fingers on the way
     arm.set_fingers(st.open_width)
-    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, arc=True))
+    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
     if r.ik_failures:
         return log("ik_failure", 0, f"no IK above the pick point {st.pick[:2]}")
     held = False

@@ -61,6 +61,7 @@ class ArmParams:
     finger_rolling_friction: float = 0.0001
     finger_friction_anchor: bool = False  # anchors at start (see anchor_while_holding)
     anchor_while_holding: bool = True  # friction anchors on while gripping, off while opening
+    release_unstick_steps: int = 2  # opening: steps the pads skip collisions, dropping anchored contacts
     finger_stiffness: float = 1e6  # N/m, contact stiffness of the finger pads (the URDF's soft 3e4 lets
     finger_damping: float = 1e3  # pads sink in and makes many contact points, which is slow and sloppy)
     grip_steps: int = 60  # steps allowed for the fingers to close or open
@@ -79,7 +80,7 @@ class ArmParams:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
-        for name in ("settle_steps", "refine_iterations"):
+        for name in ("settle_steps", "refine_iterations", "release_unstick_steps"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 0):
                 raise ValueError(f"{name}: expected an integer >= 0, got {v!r}")
@@ -646,12 +647,19 @@ class Arm:
             self._set_anchor(anchor)
         elif p.anchor_while_holding:
             self._set_anchor(width < gap)
+        opening = width > gap + 1e-4
+        if opening and p.release_unstick_steps:
+            # anchored contact points survive the anchor switch and act like glue on the pad: let the pads
+            # pass through nothing for a few steps so those stale contacts are dropped, then collide again
+            self._pad_collisions(False)
         self._command_fingers(width / 2, p.finger_force if force is None else force)
         steps = 0
         still = 0
         for _ in range(p.grip_steps):
             self.world.step(1)
             steps += 1
+            if opening and steps == p.release_unstick_steps:
+                self._pad_collisions(True)
             g = self.finger_gap()
             still = still + 1 if abs(g - gap) < 2e-5 else 0
             gap = g
@@ -664,6 +672,11 @@ class Arm:
         (an anchored face-to-face contact can otherwise keep the pads locked on the object)."""
         for f in self.fingers:
             pb.changeDynamics(self.body, f, frictionAnchor=int(on), physicsClientId=self.client)
+
+    def _pad_collisions(self, on: bool) -> None:
+        """Switch the finger links' collisions with everything on or off (only the arm's own links)."""
+        for f in self.fingers:
+            pb.setCollisionFilterGroupMask(self.body, f, 1, -1 if on else 0, physicsClientId=self.client)
 
     def hold(self, steps: int) -> None:
         """Keep the current motor targets for `steps` physics steps."""
