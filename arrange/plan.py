@@ -228,7 +228,7 @@ def make_plan(
         yaw_now = place_yaw
         steps.append(PickPlace(
             index=k, item=mv.item, placeholder=mv.placeholder, type=it.type, section=it.section,
-            pick=pick, place=place, grasp_z=gz, grasp_width=float(kd.width),
+            pick=pick, place=place, grasp_z=gz, grasp_width=grasp_width(kd, gz),
             open_width=float(open_w), release_width=float(release_w), height=float(kd.height),
             pick_yaw=_wrap_half(pick_yaw),
             place_yaw=_wrap_half(place_yaw), pick_clearance=pick_cl, place_clearance=place_cl,
@@ -242,13 +242,61 @@ def make_plan(
     return Plan(tuple(steps), float(travel_z), start, end, problem.name)
 
 
+PAD_SPAN = (-0.007, 0.010)  # m, where the finger pads touch, relative to the tool point
+
+
 def grasp_height(kind: Any, params: PlanParams) -> float:
-    """Tool height above the object's base for gripping: the kind's `grasp_z`, raised where needed so
-    that the hand (HAND_BOTTOM above the tool point) clears the object's top, and kept low enough
-    for the fingertips to reach `tip_depth` below that top."""
+    """Tool height above the object's base for gripping.
+
+    The kind's `grasp_z`, raised where needed so that the hand (HAND_BOTTOM above the tool point)
+    clears the object's top, and kept low enough for the fingertips to reach `tip_depth` below it.
+    Where the object's profile steps in width (chess pieces), the pads are kept on one band of a
+    single width: straddling a step grips the object at two heights and tilts it in the hand.
+    """
     need = kind.height - HAND_BOTTOM + params.hand_margin
     cap = kind.height - params.tip_depth - FINGER_BOTTOM
-    return float(min(max(kind.grasp_z, need), max(cap, kind.grasp_z)))
+    z = float(min(max(kind.grasp_z, need), max(cap, kind.grasp_z)))
+    bands = _merged_bands(kind_profile(kind))
+    if len(bands) < 2:
+        return z
+    lo_pad, hi_pad = PAD_SPAN
+    best: float | None = None
+    for z0, z1, _ in bands:
+        a, b = max(z0 + 0.001 - lo_pad, need), min(z1 - 0.001 - hi_pad, cap)
+        if a > b:
+            continue
+        cand = min(max(z, a), b)
+        if best is None or abs(cand - z) < abs(best - z):
+            best = cand
+    return float(z if best is None else best)
+
+
+def _merged_bands(prof: Profile) -> list[tuple[float, float, float]]:
+    """The profile as height bands of one radius each (the widest part there), bottom to top,
+    neighbours of (nearly) equal radius merged."""
+    cuts = sorted({z for z0, z1, _ in prof for z in (z0, z1)})
+    out: list[tuple[float, float, float]] = []
+    for z0, z1 in zip(cuts[:-1], cuts[1:], strict=True):
+        rs = [r for a, b, r in prof if a <= z0 + 1e-9 and b >= z1 - 1e-9]
+        if not rs:
+            continue
+        r = max(rs)
+        if out and abs(out[-1][2] - r) < 5e-4 and abs(out[-1][1] - z0) < 1e-9:
+            out[-1] = (out[-1][0], z1, max(r, out[-1][2]))
+        else:
+            out.append((z0, z1, r))
+    return out
+
+
+def grasp_width(kind: Any, z: float) -> float:
+    """The object's width across the fingers at grip height `z` (the profile's band there, else the kind's)."""
+    bands = _merged_bands(kind_profile(kind))
+    if len(bands) < 2:
+        return float(kind.width)
+    for z0, z1, r in bands:
+        if z0 <= z <= z1:
+            return float(min(2 * r, kind.width) if abs(z - kind.grasp_z) < 1e-9 else 2 * r)
+    return float(kind.width)
 
 
 def _pick_heights(problem: Problem, spec: Any, pick_z: float | Sequence[float] | None) -> list[float]:

@@ -12,10 +12,12 @@ from arrange.execute import ExecuteParams, execute
 from arrange.plan import (
     CLEARANCE_CAP,
     HAND_BOTTOM,
+    PAD_SPAN,
     PickPlace,
     Plan,
     PlanError,
     PlanParams,
+    _merged_bands,
     grasp_height,
     gripper_clearance,
     kind_profile,
@@ -76,11 +78,14 @@ def test_plan_rejects_bad_tours():
 
 
 def test_grasp_height_keeps_the_hand_above_the_object():
-    """Grip heights are never below the kind's and keep the hand above the object's top."""
+    """Grip heights keep the hand above the object's top and the pads on one band of the profile."""
     prm = PlanParams()
     for kd in [*CHESS_KINDS.values(), *PACK_KINDS.values()]:
         gz = grasp_height(kd, prm)
-        assert gz >= kd.grasp_z - 1e-12 and gz + HAND_BOTTOM >= kd.height and gz < kd.height
+        assert gz + HAND_BOTTOM >= kd.height + prm.hand_margin - 1e-9 and gz < kd.height
+        bands = _merged_bands(kind_profile(kd))
+        lo, hi = gz + PAD_SPAN[0], gz + PAD_SPAN[1]
+        assert len(bands) == 1 or any(z0 <= lo and hi <= z1 for z0, z1, _ in bands), kd.type
     low = CHESS_KINDS["wk"].__class__(**{**CHESS_KINDS["wk"].__dict__, "grasp_z": 0.02})
     assert grasp_height(low, prm) == pytest.approx(low.height - HAND_BOTTOM + prm.hand_margin)
 
