@@ -69,7 +69,7 @@ def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
                 from arrange.solver.heuristic import HeuristicParams
 
                 n = problem.n_items
-                hp = HeuristicParams(rounds=int(min(1000, max(60, n * n / 16))))
+                hp = HeuristicParams(rounds=int(min(1000, max(60, n * n / 32))))
                 start = heuristic_tour(problem, seed=params.seed, time_limit=budget, params=hp) \
                     if params.warm_start else None
                 res = solve_links(problem, params, start, deadline)
