@@ -47,6 +47,7 @@ class PlanParams:
     travel_margin: float = 0.025  # m, carried objects pass this far above the tallest object
     yaw_candidates: int = 24  # symmetric objects: yaws tried in [0, pi)
     good_clearance: float = 0.012  # m, clearances at least this large count as equally good
+    single_band: bool = False  # keep the pads on one width band of stepped profiles (experimental)
     hand_margin: float = 0.006  # m, the hand stays this far above the top of the object it grips
     tip_depth: float = 0.015  # m, the fingertips reach at least this far below the object's top
     rest_z: float = 0.25  # m, tool height at the start and end point
@@ -228,7 +229,8 @@ def make_plan(
         yaw_now = place_yaw
         steps.append(PickPlace(
             index=k, item=mv.item, placeholder=mv.placeholder, type=it.type, section=it.section,
-            pick=pick, place=place, grasp_z=gz, grasp_width=grasp_width(kd, gz),
+            pick=pick, place=place, grasp_z=gz,
+            grasp_width=grasp_width(kd, gz) if prm.single_band else float(kd.width),
             open_width=float(open_w), release_width=float(release_w), height=float(kd.height),
             pick_yaw=_wrap_half(pick_yaw),
             place_yaw=_wrap_half(place_yaw), pick_clearance=pick_cl, place_clearance=place_cl,
@@ -250,14 +252,15 @@ def grasp_height(kind: Any, params: PlanParams) -> float:
 
     The kind's `grasp_z`, raised where needed so that the hand (HAND_BOTTOM above the tool point)
     clears the object's top, and kept low enough for the fingertips to reach `tip_depth` below it.
-    Where the object's profile steps in width (chess pieces), the pads are kept on one band of a
-    single width: straddling a step grips the object at two heights and tilts it in the hand.
+    With `params.single_band`, where the object's profile steps in width (chess pieces), the pads
+    are kept on one band of a single width (measured: it trades tilted bishops for slipping pawns,
+    so it is off by default).
     """
     need = kind.height - HAND_BOTTOM + params.hand_margin
     cap = kind.height - params.tip_depth - FINGER_BOTTOM
     z = float(min(max(kind.grasp_z, need), max(cap, kind.grasp_z)))
     bands = _merged_bands(kind_profile(kind))
-    if len(bands) < 2:
+    if not params.single_band or len(bands) < 2:
         return z
     lo_pad, hi_pad = PAD_SPAN
     best: float | None = None

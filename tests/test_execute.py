@@ -78,16 +78,18 @@ def test_plan_rejects_bad_tours():
 
 
 def test_grasp_height_keeps_the_hand_above_the_object():
-    """Grip heights keep the hand above the object's top and the pads on one band of the profile."""
-    prm = PlanParams()
+    """Grip heights keep the hand above the object's top; with single_band the pads stay on one band."""
     for kd in [*CHESS_KINDS.values(), *PACK_KINDS.values()]:
+        gz = grasp_height(kd, PlanParams())
+        assert gz + HAND_BOTTOM >= kd.height + PlanParams().hand_margin - 1e-9 and gz < kd.height
+        prm = PlanParams(single_band=True)
         gz = grasp_height(kd, prm)
         assert gz + HAND_BOTTOM >= kd.height + prm.hand_margin - 1e-9 and gz < kd.height
         bands = _merged_bands(kind_profile(kd))
         lo, hi = gz + PAD_SPAN[0], gz + PAD_SPAN[1]
         assert len(bands) == 1 or any(z0 <= lo and hi <= z1 for z0, z1, _ in bands), kd.type
     low = CHESS_KINDS["wk"].__class__(**{**CHESS_KINDS["wk"].__dict__, "grasp_z": 0.02})
-    assert grasp_height(low, prm) == pytest.approx(low.height - HAND_BOTTOM + prm.hand_margin)
+    assert grasp_height(low, PlanParams()) == pytest.approx(low.height - HAND_BOTTOM + prm.hand_margin)
 
 
 def test_profiles_bound_the_objects():
