@@ -207,6 +207,7 @@ class _Run:
         self.parked = False
         self.bad_slots: set[str] = set()
         self.filled: set[str] = set()  # slots where a move of this run ended "placed"
+        self.warnings: list[str] = []  # what the run went on despite (unknown blobs left on the belt)
         self.yaws: dict[tuple[float, float], float] = {}  # pixel of a detection -> its yaw (non-round kinds)
 
     # --- stages --------------------------------------------------------------
@@ -452,7 +453,8 @@ def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: An
         world.close()
     clock.add("total", time.perf_counter() - t_all)
     return DemoResult(config, spec, tuple(run.rounds), tuple(run.moves), verdict, objects, errors,
-                      {k: round(v, 3) for k, v in clock.t.items()}, pieces_found, error, frames)
+                      {k: round(v, 3) for k, v in clock.t.items()}, pieces_found, error, frames,
+                      {"warnings": list(run.warnings)})
 
 
 def _run_static(run: _Run, say: Callback) -> int:
@@ -504,7 +506,15 @@ def _run_conveyor(run: _Run, say: Callback) -> int:
                 say(f"group {s}: repair round {rnd}")
                 pieces = Pieces(pieces.pieces, ())
             plan_spec = run.usable_spec(without_filled=True)
-            pp = problem_from_pieces(plan_spec, pieces, section=s, region=region)
+            try:
+                pp = problem_from_pieces(plan_spec, pieces, section=s, region=region)
+            except PerceptionError as e:
+                if not pieces.unknown or "unknown object" not in str(e):
+                    raise
+                # the belt will not wait: move what is known, leave the blob (the verdict reports it)
+                run.warnings.append(f"group {s}: {e}")
+                pieces = Pieces(pieces.pieces, ())
+                pp = problem_from_pieces(plan_spec, pieces, section=s, region=region)
             if rnd == 0:
                 found += len(pp.items)
             say(f"group {s}: solve")

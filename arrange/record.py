@@ -257,6 +257,7 @@ def report_doc(result: DemoResult) -> dict[str, Any]:
             "sections": sorted({r.section for r in result.main_rounds}),
         },
         "error": result.error,
+        "warnings": list(result.extras.get("warnings", [])),
         "timings": dict(result.timings),
     }
     if result.config.demo == "conveyor":
@@ -294,6 +295,8 @@ def report_md(result: DemoResult, doc: dict[str, Any], files: list[str]) -> str:
                      f"ground truth: {'yes' if fs['ground_truth_correct'] else 'no'}).")
     if result.error:
         lines += ["", f"Stopped early: {result.error}"]
+    for w in doc.get("warnings", []):
+        lines += ["", f"Went on despite: {w}"]
     lines += ["", f"- target: {_fmt_state(doc['target'])}" if doc["target"] is not None else "- target: -"]
     if fs is not None:
         lines += [f"- perceived: {_fmt_state(fs['perceived'])}", f"- ground truth: {_fmt_state(fs['ground_truth'])}"]
