@@ -125,7 +125,7 @@ def summary(size: str, rows: list[Row]) -> list[str]:
     return lines
 
 
-def write(size: str, rows: list[Row], limit: int | None) -> None:
+def write(size: str, rows: list[Row], limit: int | None, time_limit: float | None) -> None:
     """Replace this size's section of the results file, keep the others."""
     head = [
         "# The earlier study's instances: arrange's exact solver against the published Gurobi runs",
@@ -143,7 +143,8 @@ def write(size: str, rows: list[Row], limit: int | None) -> None:
     machine = f"{platform.machine()}, {os.cpu_count()} cores, Python {sys.version.split()[0]}"
     body = summary(size, rows)
     body.insert(2, f"Run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {machine}"
-                   + (f", first {limit} instances" if limit else "") + ".")
+                   + (f", first {limit} instances" if limit else "")
+                   + (f", time limit {time_limit:g} s per instance" if time_limit else "") + ".")
     body.insert(3, "")
     sections[size] = "\n".join(body).rstrip() + "\n"
     order = [s for s in SIZES if s in sections]
@@ -162,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = run(a.size, a.limit, a.time_limit)
     print("\n".join(summary(a.size, rows)))
     if not a.no_write:
-        write(a.size, rows, a.limit)
+        write(a.size, rows, a.limit, a.time_limit)
     ok = all(r.proven and r.not_worse for r in rows)
     return 0 if ok else 1
 
