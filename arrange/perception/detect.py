@@ -33,7 +33,10 @@ class DetectParams:
     footprint_reach: float = 0.012  # how far a footprint extends sideways beyond its core (image)
     foot_reach: float = 0.007  # the same in the top view, where perspective no longer widens it
     occluder_z: float = 0.15  # anything above this world height is not an object (the arm)
-    background_size: float = 0.055  # opening window: wider than any object, narrower than a lone tray cell
+    # opening window: wider than any object's top view (at most 3.3 cm across), narrower than a lone tray
+    # compartment (5 cm outside its walls), so that the floor of a compartment at the tray's edge or beside
+    # the belt frame is found as its own surface instead of the table next to it
+    background_size: float = 0.042
     cell: float = 0.002  # top-view grid cell
     split_depth: float = 0.005  # watershed markers: top-view points at least this far inside the footprint
     split_ratio: float = 0.75  # ... and at least this fraction of the deepest point within `split_window`
@@ -126,15 +129,18 @@ def height_map(frame: Frame, depth: np.ndarray | None = None) -> np.ndarray:
     return (np.float32(frame.pose[2, 3]) + (frame.depth if depth is None else depth) * rz).astype(np.float32)
 
 
-def background_surface(hmap: np.ndarray, window_px: int, shrink: int = 4) -> np.ndarray:
+def background_surface(hmap: np.ndarray, window_px: float, shrink: int = 2) -> np.ndarray:
     """Grey opening of the height map: the surfaces wider than the window (table, board, tray floor, belt).
 
     Computed on a `shrink`-times smaller, area-averaged copy (the surfaces are flat, so little is lost)
-    and scaled back up, which keeps it fast at any resolution.
+    and scaled back up, which keeps it fast at any resolution. The kernel is the odd size nearest to the
+    window (a coarser rounding could make it wider than the narrowest surface it must keep).
     """
+    if shrink < 1:
+        raise ValueError(f"shrink: expected a positive integer, got {shrink!r}")
     h, w = hmap.shape
     small = cv2.resize(hmap, (max(1, w // shrink), max(1, h // shrink)), interpolation=cv2.INTER_AREA)
-    k = max(3, (window_px // shrink) | 1)
+    k = max(3, 2 * int(round((window_px / shrink - 1) / 2)) + 1)
     opened = cv2.morphologyEx(small, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_RECT, (k, k)))
     return cv2.resize(opened, (w, h), interpolation=cv2.INTER_LINEAR)
 
@@ -145,7 +151,7 @@ def foreground(frame: Frame, p: DetectParams) -> tuple[np.ndarray, ...]:
     px = _pixel_size(frame.spec)
     depth = cv2.medianBlur(np.ascontiguousarray(frame.depth, dtype=np.float32), 3)  # per-pixel noise, edges kept
     hmap = height_map(frame, depth)
-    support = background_surface(hmap, int(round(p.background_size / px)))
+    support = background_surface(hmap, p.background_size / px)
     rel = hmap - support
     occ = hmap > p.occluder_z
     core = (rel > p.min_height) & ~occ
