@@ -315,3 +315,64 @@ def test_perception_does_not_load_the_simulator() -> None:
     code = ("import sys, arrange.perception, arrange.perception.state, arrange.sim.camera_model; "
             "sys.exit(1 if 'pybullet' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def _every_slot_filled(demo: str, seed: int, lying: str | None = None):  # type: ignore[no-untyped-def]
+    """The demo's scene (as `arrange <demo> --seed N` samples it) with an object of its type standing in every
+    slot (the conveyor keeps its first group on the belt); `lying` names a slot that gets its object on its side.
+    Returns spec, the filled spec's ground-truth slot map and the perceived pieces."""
+    import pybullet as pb
+
+    from arrange.pipeline import DemoConfig, prepare
+
+    spec = prepare(DemoConfig(demo=demo, seed=seed))
+    on_belt = tuple(ob for ob in spec.objects if demo == "conveyor" and ob.section == 0)
+    yaws = np.linspace(0.0, 2.5, len(spec.slots))
+    in_slots = tuple(SceneObject(s.type, s.pos, float(a), 0) for s, a in zip(spec.slots, yaws, strict=True)
+                     if s.name != lying)
+    filled = replace(spec, objects=in_slots + on_belt)
+    with World() as w:
+        built = SCENES[demo].build(w, filled)
+        truth = {name: (filled.objects[k].type if k is not None else None)
+                 for name, k in slot_contents(w, built).items()}
+        if lying is not None:
+            s = next(s for s in spec.slots if s.name == lying)
+            kind = spec.kinds[s.type]
+            w.load_urdf(kind.urdf, (s.pos[0], s.pos[1], s.pos[2] + kind.max_width / 2 + 0.001),
+                        pb.getQuaternionFromEuler((math.pi / 2, 0.0, 0.4)))
+        frame = render(w, CAM)
+    return filled, truth, locate(detect(frame, _params(spec)), CAM)
+
+
+@pytest.mark.parametrize("demo,seed,where", [
+    ("packing", 7, (0.438, -0.076)),  # green cylinder in the end compartment of a one-cell-wide column
+    ("packing", 9, (0.564, 0.045)),  # blue hexagonal prism likewise, far from the camera's nadir
+    ("conveyor", 2, (0.458, -0.060)),  # the tray row at x = 0.45, beside the 3 cm belt frame
+    ("conveyor", 5, (0.450, -0.045)),
+])
+def test_objects_in_compartments_beside_walls_and_belt_are_classified(demo: str, seed: int,
+                                                                       where: tuple[float, float]) -> None:
+    """Objects standing in every compartment (lone cells at the tray's edge, the row next to the belt frame)
+    are all classified and read in their slots, with the compartment floor (not the table) as support."""
+    spec, truth, pieces = _every_slot_filled(demo, seed)
+    assert not pieces.unknown, [(u.xy, u.reason) for u in pieces.unknown]
+    reading = read_slots(pieces, spec.slots)
+    assert all(v is not None for v in truth.values())
+    assert reading.contents == truth
+    assert not reading.conflicts
+    near = [p for p in pieces.pieces if math.hypot(p.xy[0] - where[0], p.xy[1] - where[1]) < 0.015]
+    assert len(near) == 1 and abs(near[0].z - spec.slots[0].pos[2]) < 0.002
+    on_belt = spec.objects[len(spec.slots):]  # the conveyor's first group, in the pick window
+    assert bool(on_belt) == (demo == "conveyor")
+    assert sorted(p.type for p in reading.outside) == sorted(ob.type for ob in on_belt)
+
+
+def test_object_lying_in_a_lone_compartment_stays_unknown() -> None:
+    """An object on its side in a lone edge compartment is an unknown blob there, not a guessed class."""
+    spec, truth, pieces = _every_slot_filled("packing", 7, lying="green_cylinder_2")
+    slot = next(s for s in spec.slots if s.name == "green_cylinder_2")
+    assert truth["green_cylinder_2"] is None
+    assert len(pieces.unknown) == 1
+    u = pieces.unknown[0]
+    assert math.hypot(u.xy[0] - slot.pos[0], u.xy[1] - slot.pos[1]) < 0.03
+    assert read_slots(pieces, spec.slots).contents == truth
