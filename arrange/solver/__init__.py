@@ -61,7 +61,7 @@ def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
         # a short local search gives the upper bound and the MIP start
         budget = None if params.time_limit is None else 0.2 * params.time_limit
         if method == "mip":
-            from arrange.solver.links import applies, solve_links
+            from arrange.solver.links import LinkParams, applies, solve_links
 
             if applies(problem):
                 # one type, one section, n = m: the symmetric link model; a short search gives the
@@ -72,7 +72,9 @@ def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
                 hp = HeuristicParams(rounds=int(min(1000, max(60, n * n / 32))))
                 start = heuristic_tour(problem, seed=params.seed, time_limit=budget, params=hp) \
                     if params.warm_start else None
-                res = solve_links(problem, params, start, deadline)
+                # from about 150 pairs on, the trees are larger and wider strong branching repays its LPs
+                lk = LinkParams(strong_candidates=8, strong_growth=8.0) if n >= 150 else LinkParams()
+                res = solve_links(problem, params, start, deadline, lk)
                 if res.tour is None:
                     return _finish(problem, None, "error", res.bound, t0, method, res.message, res.stats)
                 return _finish(problem, res.tour, "optimal" if res.proven else "feasible", res.bound, t0, method,
