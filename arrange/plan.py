@@ -3,7 +3,8 @@
 Pure data and geometry (no simulator): pick points are the problem's item positions (from
 perception in a demo), place points the slot centres of the scene spec, grasp height and width
 come from the object kinds. The closing direction of the fingers (yaw) is chosen per step to
-keep the fingers and the hand clear of the objects standing nearby at that moment.
+keep the fingers and the hand clear of the objects standing nearby at that moment and of the
+scene's fixed keep-out boxes (`spec.extras["keep_out"]`, e.g. the conveyor's belt beside the tray).
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ MAX_OPEN = 0.08  # m, widest finger gap
 CLEARANCE_CAP = 0.05  # clearances beyond this count as "free"
 
 Profile = tuple[tuple[float, float, float], ...]  # (z0, z1, radius) bands of an object, from its base
+Box = tuple[float, float, float, float, float, float]  # a fixed keep-out box: xmin, xmax, ymin, ymax, zmin, zmax
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,9 @@ class PlanParams:
     travel_margin: float = 0.025  # m, carried objects pass this far above the tallest object
     yaw_candidates: int = 24  # symmetric objects: yaws tried in [0, pi)
     good_clearance: float = 0.012  # m, clearances at least this large count as equally good
+    # m, gaps to fixed keep-out boxes at least this large count as clear; they are weighed first (a finger on a
+    # fixture holds the object above its slot, a neighbour only yields)
+    fixture_margin: float = 0.004
     single_band: bool = False  # keep the pads on one width band of stepped profiles (experimental)
     hand_margin: float = 0.006  # m, the hand stays this far above the top of the object it grips
     tip_depth: float = 0.015  # m, the fingertips reach at least this far below the object's top
@@ -54,7 +59,7 @@ class PlanParams:
 
     def __post_init__(self) -> None:
         for name in ("open_margin", "release_margin", "travel_margin", "rest_z", "hand_margin", "tip_depth",
-                     "good_clearance"):
+                     "good_clearance", "fixture_margin"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")
@@ -142,9 +147,11 @@ def make_plan(
     default: the item's third coordinate if the problem is 3D, else `spec.extras["pick_z"]`, else
     the common base height of the scene's objects if they all share one (the belt), else 0).
     `placeholder_slots`: the slot index of each placeholder (default: the identity, as
-    `spec.problem` builds it).
+    `spec.problem` builds it). Fixed bodies the fingers must not touch come from
+    `spec.extras["keep_out"]` (see `keep_out_boxes`).
     """
     prm = params or PlanParams()
+    fixed = keep_out_boxes(spec)
     kinds: Mapping[str, Any] = spec.kinds
     slots = spec.slots
     n, m = problem.n_items, problem.n_placeholders
@@ -212,18 +219,24 @@ def make_plan(
             period = float(getattr(kd, "yaw_period", 0.0) or 0.5 * math.pi)
             cands = [obj_yaw + period * j for j in range(max(1, math.ceil(math.pi / period - 1e-9)))]
         gz = grasp_height(kd, prm)
-        pick_yaw, pick_cl = _best_yaw(cands, pick, gz, open_w, others, yaw_now, prm.good_clearance)
+
+        def choose(c: Sequence[float], at: tuple[float, float, float], w: float, prefer: float,
+                   gz: float = gz, others: list[tuple[float, float, float, Profile]] = others,
+                   ) -> tuple[float, float]:
+            return _best_yaw(c, at, gz, w, others, prefer, prm.good_clearance, fixed, prm.fixture_margin)
+
+        pick_yaw, pick_cl = choose(cands, pick, open_w, yaw_now)
         # objects that are not round end square to the slot: the wrist turns them by whole periods
         any_yaw = [math.pi * j / prm.yaw_candidates for j in range(prm.yaw_candidates)]
         if symmetric:
-            place_yaw, place_cl = _best_yaw(any_yaw, place, gz, release_w, others, pick_yaw, prm.good_clearance)
+            place_yaw, place_cl = choose(any_yaw, place, release_w, pick_yaw)
         else:
             # prefer ending square to the slot (the wrist turns the object by whole periods); where the
             # neighbours leave no room for that, any yaw will do: every object fits its slot at any yaw
             square = [pick_yaw - obj_yaw + c - obj_yaw for c in cands]
-            place_yaw, place_cl = _best_yaw(square, place, gz, release_w, others, pick_yaw, prm.good_clearance)
+            place_yaw, place_cl = choose(square, place, release_w, pick_yaw)
             if place_cl < prm.good_clearance:
-                alt_yaw, alt_cl = _best_yaw(any_yaw, place, gz, release_w, others, pick_yaw, prm.good_clearance)
+                alt_yaw, alt_cl = choose(any_yaw, place, release_w, pick_yaw)
                 if alt_cl > place_cl + 1e-9:
                     place_yaw, place_cl = alt_yaw, alt_cl
         yaw_now = place_yaw
@@ -361,18 +374,24 @@ def _wrap_half(a: float) -> float:
 def _best_yaw(
     cands: Sequence[float], at: tuple[float, float, float], grasp_z: float, open_w: float,
     others: Sequence[tuple[float, float, float, Profile]], prefer: float, good: float,
+    fixed: Sequence[Box] = (), fixed_margin: float = 0.004,
 ) -> tuple[float, float]:
     """The candidate yaw with the largest gripper clearance near `at` (clearances above `good` count
-    alike); among equals the one needing the least wrist turn from `prefer` (mod pi)."""
+    alike); among equals the one needing the least wrist turn from `prefer` (mod pi).
+
+    Fixed boxes come first: only yaws whose gap to them is largest (gaps above `fixed_margin` alike)
+    compete on the clearance from objects. The clearance returned is the smaller of the two."""
     reach = HAND_HALF_LENGTH + CLEARANCE_CAP + 0.05
     near = [o for o in others if math.hypot(o[0] - at[0], o[1] - at[1]) < reach]
+    near_fixed = [b for b in fixed if _rect_point_distance(b, at[0], at[1]) < reach]
     scored = []
     for yaw in cands:
         cl = gripper_clearance(yaw, at, grasp_z, open_w, near)
+        fcl = fixture_clearance(yaw, at, grasp_z, open_w, near_fixed) if near_fixed else CLEARANCE_CAP
         turn = abs(_wrap_half(yaw - prefer))
-        scored.append((-min(cl, good), turn, yaw, cl))
-    scored.sort(key=lambda t: (round(t[0], 9), t[1]))
-    _, _, yaw, cl = scored[0]
+        scored.append((-min(fcl, fixed_margin), -min(cl, good), turn, yaw, min(cl, fcl)))
+    scored.sort(key=lambda t: (round(t[0], 9), round(t[1], 9), t[2]))
+    _, _, _, yaw, cl = scored[0]
     return yaw, min(cl, CLEARANCE_CAP)
 
 
@@ -410,6 +429,84 @@ def gripper_clearance(
                 d = -r - min(u - u0, u1 - u, vh - abs(v)) if inside else math.hypot(du, dv) - r
                 best = min(best, d)
     return float(best)
+
+
+def keep_out_boxes(spec: Any) -> tuple[Box, ...]:
+    """The fixed boxes the gripper must stay clear of, from `spec.extras["keep_out"]` (none if absent).
+
+    Each is (xmin, xmax, ymin, ymax, zmin, zmax) in m, world frame; checked here so a bad scene fails early.
+    """
+    raw = getattr(spec, "extras", {}).get("keep_out", ())
+    out = []
+    for k, b in enumerate(raw):
+        vals = tuple(float(v) for v in b)
+        if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
+            raise PlanError(f"extras.keep_out[{k}]: expected 6 finite numbers (xmin, xmax, ymin, ymax, zmin, zmax), "
+                            f"got {b!r}")
+        if vals[0] > vals[1] or vals[2] > vals[3] or vals[4] > vals[5]:
+            raise PlanError(f"extras.keep_out[{k}]: expected min <= max on each axis, got {b!r}")
+        out.append(vals)
+    return tuple(out)  # type: ignore[arg-type]
+
+
+def fixture_clearance(yaw: float, at: tuple[float, float, float], grasp_z: float, open_w: float,
+                      boxes: Sequence[Box]) -> float:
+    """Smallest horizontal gap (m) between the gripper at its grasp pose and fixed axis-aligned boxes.
+
+    The same finger and hand boxes as `gripper_clearance`; pairs that do not overlap in height do not
+    count. Negative means overlap (the depth of the shallowest way out); CLEARANCE_CAP when nothing is near.
+    """
+    tool_z = at[2] + grasp_z
+    cu, su = math.cos(yaw), math.sin(yaw)
+    half = open_w / 2
+    parts = []  # (u0, u1, v half, z0, z1)
+    for t, vh, z0, z1 in FINGER_BOXES:
+        parts.append((half, half + t, vh, tool_z + z0, tool_z + z1))
+        parts.append((-half - t, -half, vh, tool_z + z0, tool_z + z1))
+    for hl, vh, z0, z1 in HAND_BOXES:
+        parts.append((-hl, hl, vh, tool_z + z0, tool_z + z1))
+    best = CLEARANCE_CAP
+    for bx0, bx1, by0, by1, bz0, bz1 in boxes:
+        rect = [(bx0, by0), (bx1, by0), (bx1, by1), (bx0, by1)]
+        for u0, u1, vh, z0, z1 in parts:
+            if bz1 <= z0 or bz0 >= z1:
+                continue
+            poly = [(at[0] + u * cu - v * su, at[1] + u * su + v * cu) for u, v in ((u0, -vh), (u1, -vh), (u1, vh),
+                                                                                      (u0, vh))]
+            best = min(best, _polygon_gap(poly, rect))
+    return float(best)
+
+
+def _polygon_gap(a: Sequence[tuple[float, float]], b: Sequence[tuple[float, float]]) -> float:
+    """Distance between two convex polygons (vertices in order); minus the smallest overlap depth if they meet."""
+    depth = math.inf
+    for poly in (a, b):
+        for k in range(len(poly)):
+            (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % len(poly)]
+            nx, ny = y1 - y0, x0 - x1
+            ln = math.hypot(nx, ny)
+            if ln == 0.0:
+                continue
+            nx, ny = nx / ln, ny / ln
+            pa = [x * nx + y * ny for x, y in a]
+            pb = [x * nx + y * ny for x, y in b]
+            overlap = min(max(pa), max(pb)) - max(min(pa), min(pb))
+            if overlap <= 0.0:  # separated: the exact distance is the nearest vertex-to-edge pair
+                return min(min(_segment_distance(p, q[k], q[(k + 1) % len(q)]) for k in range(len(q)) for p in r)
+                           for r, q in ((a, b), (b, a)))
+            depth = min(depth, overlap)
+    return -depth
+
+
+def _segment_distance(p: tuple[float, float], s0: tuple[float, float], s1: tuple[float, float]) -> float:
+    dx, dy = s1[0] - s0[0], s1[1] - s0[1]
+    ll = dx * dx + dy * dy
+    t = 0.0 if ll == 0.0 else max(0.0, min(1.0, ((p[0] - s0[0]) * dx + (p[1] - s0[1]) * dy) / ll))
+    return math.hypot(p[0] - s0[0] - t * dx, p[1] - s0[1] - t * dy)
+
+
+def _rect_point_distance(b: Box, x: float, y: float) -> float:
+    return math.hypot(max(b[0] - x, 0.0, x - b[1]), max(b[2] - y, 0.0, y - b[3]))
 
 
 def plan_summary(plan: Plan) -> dict[str, float]:

@@ -389,3 +389,39 @@ def test_conveyor_present_moves_next_section_into_window():
         assert again.steps <= 1
         with pytest.raises(ValueError, match="section"):
             conveyor.present(w, built, 2)
+
+
+# --- keeping the fingers off the belt ------------------------------------------
+
+
+def test_conveyor_keep_out_box_holds_the_belt_surface():
+    """The conveyor's keep-out box contains the belt surface's collision box at the build and after the belt moved."""
+    spec = conveyor.sample(np.random.default_rng(3))
+    (box,) = spec.extras["keep_out"]
+    with World() as w:
+        built = conveyor.build(w, spec)
+        for section in (0, spec.extras["n_sections"] - 1):
+            conveyor.present(w, built, section)
+            lo, hi = pb.getAABB(built.fixture_ids["belt"], built.joints["belt"], physicsClientId=w.client)
+            assert box[0] <= lo[0] + 1e-3 and hi[0] - 1e-3 <= box[1]
+            assert box[2] <= lo[1] + 1e-3 and hi[1] - 1e-3 <= box[3]
+            assert box[4] <= lo[2] + 1e-3 and abs(hi[2] - box[5]) <= 2e-3
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_conveyor_plan_keeps_fingers_off_the_belt(seed):
+    """Placing into the tray row beside the belt, the fingers close along the row, clear of the belt surface."""
+    from arrange.plan import fixture_clearance, keep_out_boxes, make_plan
+
+    spec = conveyor.sample(np.random.default_rng(seed))
+    boxes = keep_out_boxes(spec)
+    prob = spec.problem([o.pos[:2] for o in spec.objects], [o.type for o in spec.objects],
+                        [o.section for o in spec.objects])
+    plan = make_plan(prob, greedy_tour(prob), spec, item_yaw=[o.yaw for o in spec.objects])
+    near_belt = [st for st in plan.steps if st.place[0] > 0.44]
+    for st in plan.steps:
+        assert fixture_clearance(st.place_yaw, st.place, st.grasp_z, st.release_width, boxes) >= 0.004, st.slot
+    # the check can fail: closing across the row (along x) there puts a finger on the belt
+    for st in near_belt:
+        assert fixture_clearance(0.0, st.place, st.grasp_z, st.release_width, boxes) < 0.0
+    assert near_belt

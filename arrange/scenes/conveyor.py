@@ -118,9 +118,20 @@ def sample(rng: np.random.Generator, config: Config | None = None) -> SceneSpec:
                     for t, (x, y), a in zip(sec_types, pts, yaws, strict=True)]
     fixtures = (Fixture("belt", "conveyor.urdf", (K.BELT_X, 0.0, 0.0)), *fixtures)
     extras = {"belt_pitch": cfg.belt_pitch, "belt_speed": cfg.belt_speed, "belt_accel": cfg.belt_accel,
-              "window": WINDOW, "n_sections": cfg.n_sections}
+              "window": WINDOW, "n_sections": cfg.n_sections, "keep_out": (belt_keep_out(),)}
     return SceneSpec(name="conveyor", objects=tuple(objects), slots=slots, kinds=kinds, seed=seed_label(rng),
                      fixtures=fixtures, extras=extras)
+
+
+def belt_keep_out() -> tuple[float, float, float, float, float, float]:
+    """The belt's solid surface as a box the fingers must keep clear of (xmin, xmax, ymin, ymax, zmin, zmax).
+
+    It covers the surface over its whole travel, down to the table: placing in the tray row next to
+    the belt, a finger closing along x would land on it and hold the object tilted above its compartment.
+    """
+    h = K.BELT_WIDTH / 2
+    return (K.BELT_X - h, K.BELT_X + h, K.BELT_Y0 - K.BELT_LENGTH / 2 - K.BELT_TRAVEL,
+            K.BELT_Y0 + K.BELT_LENGTH / 2, 0.0, K.BELT_TOP)
 
 
 def build(world: World, spec: SceneSpec) -> BuiltScene:
