@@ -376,3 +376,12 @@ def test_object_lying_in_a_lone_compartment_stays_unknown() -> None:
     u = pieces.unknown[0]
     assert math.hypot(u.xy[0] - slot.pos[0], u.xy[1] - slot.pos[1]) < 0.03
     assert read_slots(pieces, spec.slots).contents == truth
+
+
+def test_view_dependent_cap_elongation_alone_does_not_rule_a_type_out() -> None:
+    """A far cap elongation (a king's cross seen edge-on) still classifies; a far height does not."""
+    cal = Calibration(types=("k", "q"), features=("top", "cap_elong"),
+                      mean=np.array([[0.085, 2.1], [0.075, 1.0]]), std=np.array([[0.0012, 0.22], [0.0012, 0.05]]))
+    assert classify(np.array([0.085, 3.5]), cal).label == "k"
+    tall = classify(np.array([0.095, 2.1]), cal)
+    assert tall.label is None and "unlike" in tall.reason

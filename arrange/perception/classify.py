@@ -20,6 +20,7 @@ CALIBRATION_FORMAT = "arrange-perception-calibration/1"
 # per-feature floors of the spread, so that one very repeatable feature does not dominate
 STD_FLOOR = {"top": 0.0012, "h90": 0.0015, "h50": 0.002, "radius": 0.0015, "cap_radius": 0.0015,
              "cap_elong": 0.05, "bright": 0.06, "chroma_r": 0.015, "chroma_g": 0.015}
+Z_CLIP = {"cap_elong": 4.0}  # view-dependent features: the largest normalised deviation counted
 MAX_DISTANCE = 6.0  # normalised distance (root of the squared z-sum) beyond which a blob is unknown
 
 
@@ -137,6 +138,10 @@ def classify_many(features: np.ndarray, cal: Calibration, classes: tuple[str, ..
         raise CalibrationError(f"features: expected {len(cal.features)} values, got {f.shape[1]}")
     idx = _allowed(cal, classes)
     z = (f[:, None, :] - cal.mean[idx][None]) / cal.std[idx][None]
+    # the top cap's elongation depends on the view (a king's cross seen edge-on measured 6 spreads above
+    # its calibrated mean): it may lower a type's distance, never rule a type out on its own
+    clip = np.array([Z_CLIP.get(name, np.inf) for name in cal.features])
+    z = np.clip(z, -clip, clip)
     d2 = np.sum(z * z, axis=2)  # N x classes
     order = np.argsort(d2, axis=1)
     best = order[:, 0]
