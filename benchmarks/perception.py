@@ -214,7 +214,8 @@ def main(argv: list[str] | None = None) -> int:
             "process CPU time for the same work; rendering (TinyRenderer) is timed separately.",
             "",
             "Method: median-filtered metric depth -> world height map; the background (table, board, tray floor, "
-            "belt) is the grey opening of the height map with a 5.5 cm window; pixels more than 1.8 cm above it are "
+            f"belt) is the grey opening of the height map with a {100 * DetectParams().background_size:.1f} cm "
+            "window; pixels more than 1.8 cm above it are "
             "object cores, lower ones within reach form feet; all are back-projected and binned into a 2 mm "
             "top-view grid where cores are labelled and touching ones split at the neck between distance peaks; "
             "per object: height percentiles, footprint and top-cap radius, colour relative to the table; class = "
