@@ -425,3 +425,20 @@ def test_conveyor_plan_keeps_fingers_off_the_belt(seed):
     for st in near_belt:
         assert fixture_clearance(0.0, st.place, st.grasp_z, st.release_width, boxes) < 0.0
     assert near_belt
+
+
+def test_fixture_clearance_measures_the_finger_gap_and_bad_boxes_name_the_field():
+    """Closing along y beside the belt the finger's side is 1.95 cm from it; a malformed keep-out box is refused."""
+    from arrange.plan import FINGER_BOXES, PlanError, fixture_clearance, keep_out_boxes
+
+    box = conveyor.belt_keep_out()
+    gap = fixture_clearance(0.5 * math.pi, (0.45, 0.0, K.TRAY_FLOOR_THICKNESS), 0.02, 0.05, (box,))
+    assert gap == pytest.approx(box[0] - 0.45 - FINGER_BOXES[0][1], abs=1e-9)
+    # high above the belt top nothing counts
+    assert fixture_clearance(0.0, (0.45, 0.0, 0.2), 0.02, 0.05, (box,)) == pytest.approx(0.05)
+    spec = conveyor.sample(np.random.default_rng(0))
+    for bad in ((0.5, 0.4, 0.0, 1.0, 0.0, 0.03), (0.5, 0.6, 0.0, 1.0, 0.0)):
+        broken = SceneSpec(spec.name, spec.objects, spec.slots, spec.kinds, spec.seed, spec.fixtures,
+                           extras={**spec.extras, "keep_out": (bad,)})
+        with pytest.raises(PlanError, match=r"extras\.keep_out\[0\]"):
+            keep_out_boxes(broken)
