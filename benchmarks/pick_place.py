@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from arrange.execute import ExecuteParams, ExecutionLog, execute
+from arrange.pipeline import R_MIN  # the demos' scatter radius: the Panda pointing down reaches 0.28 m
 from arrange.plan import Plan, make_plan
 from arrange.scenes import SCENES, object_poses
 from arrange.scenes.spec import SceneSpec
@@ -30,9 +31,6 @@ from arrange.sim.world import World
 from arrange.solver.greedy import greedy_tour
 
 TOLERANCE = 0.005  # m, centre of the object to the centre of its slot
-# Items are scattered from 0.28 m of the base, not 0.25: pointing down at travel height, the Panda
-# reaches 0.25 m from its axis only in contorted postures (elbow folded to its limit).
-R_MIN = 0.28
 SETTLE_STEPS = 600  # 2.5 s of simulated time after building
 OUT = Path(__file__).with_suffix(".md")
 
