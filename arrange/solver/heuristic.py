@@ -10,6 +10,9 @@ or, where types, spares or sections leave the assignment open, a random
 placeholder re-choice), descend, keep the round if the tour is not longer.
 Finally the best tour is re-assigned and polished once more. Rounds are counted,
 so a seed fixes the result; `time_limit` is an optional wall-time cap on top.
+
+`heuristic_with_bound` (what `solve(..., method="heuristic")` runs) adds a lower bound: the LP relaxation
+with subtour cuts (`bound.lp_bound`), so the answer carries a gap. Tour and bound share one time budget.
 """
 
 from __future__ import annotations
@@ -21,10 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from arrange.problem import Problem
+from arrange.solver.bound import BoundParams, LPBound, lp_bound
 from arrange.solver.check import check
 from arrange.solver.greedy import greedy_tour
 from arrange.solver.localsearch import Engine
-from arrange.solver.types import Solution, SolverError, Tour
+from arrange.solver.types import Move, Solution, SolverError, Tour
+
+DEFAULT_TIME_LIMIT = 50.0  # seconds for tour + bound when the caller gives none (binds from about 1,500 pairs)
+TOUR_SHARE = 0.6  # the share of the time budget the local search may use; the bound gets the rest
 
 
 @dataclass(frozen=True)
@@ -106,6 +113,26 @@ def _polish(eng: Engine, params: HeuristicParams, reassign: bool) -> None:
         eng.descend(params.or_len)
 
 
+def start_tour(problem: Problem) -> Tour:
+    """The greedy tour (`greedy_tour`'s rule); for one type and one section as a few array operations per
+    move on the precomputed distances (about six times faster at 100 pairs, the same rule and ties)."""
+    if not (problem.is_single_type and len(problem.sections) == 1):
+        return greedy_tour(problem)
+    dip = np.asarray(problem.d_item_place)
+    free = dip.copy()  # item -> placeholder distances, used placeholders at inf
+    pen = np.zeros(problem.n_items)  # inf at moved items
+    row = np.asarray(problem.d_start_item, dtype=float)
+    moves: list[Move] = []
+    for _ in range(problem.n_items):
+        i = int(np.argmin(row + pen))
+        p = int(np.argmin(free[i]))
+        moves.append(Move(i, p))
+        pen[i] = np.inf
+        free[:, p] = np.inf
+        row = dip[:, p]
+    return tuple(moves)
+
+
 def heuristic_tour(
     problem: Problem,
     seed: int = 0,
@@ -127,10 +154,11 @@ def _run(
         raise ValueError(f"time_limit: expected a positive number of seconds, got {time_limit!r}")
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
-    start = greedy_tour(problem) if initial is None else initial
-    res = check(problem, start)
-    if not res.feasible:
-        raise SolverError(f"heuristic: the initial tour is infeasible: {'; '.join(res.errors)}")
+    start = start_tour(problem) if initial is None else initial
+    if initial is not None:  # a made start is checked once, with the result, at the end
+        res = check(problem, start)
+        if not res.feasible:
+            raise SolverError(f"heuristic: the initial tour is infeasible: {'; '.join(res.errors)}")
     single = problem.is_single_type and len(problem.sections) == 1
     eng = Engine(problem, params.neighbours, int(seed), pair_reverse=params.pair_reverse or not single)
     eng.set_tour(start)
@@ -165,7 +193,7 @@ def _run(
     res = check(problem, tour)
     if not res.feasible:  # never expected; refuse rather than return a broken tour
         raise SolverError(f"heuristic: produced an infeasible tour: {'; '.join(res.errors)}")
-    info: dict[str, float] = {"rounds": float(done), "seconds": time.perf_counter() - t0}
+    info: dict[str, float] = {"rounds": float(done), "seconds": time.perf_counter() - t0, "cost": res.cost}
     info.update({k: float(v) for k, v in eng.counts().items()})
     return tour, info
 
@@ -176,5 +204,49 @@ def heuristic_solution(
     """`heuristic_tour` wrapped as a `Solution` (status `feasible`, no bound: -inf)."""
     t0 = time.perf_counter()
     tour, info = _run(problem, seed, time_limit, params or HeuristicParams(), None)
-    cost = check(problem, tour).cost
-    return Solution("feasible", tour, cost, float("-inf"), time.perf_counter() - t0, "heuristic", stats=info)
+    return Solution("feasible", tour, info["cost"], float("-inf"), time.perf_counter() - t0, "heuristic", stats=info)
+
+
+@dataclass(frozen=True)
+class HeuristicResult:
+    """A heuristic tour with a lower bound: `proven` when the bound meets the cost (1e-9 relative)."""
+
+    tour: Tour
+    cost: float
+    bound: float
+    proven: bool
+    message: str
+    stats: dict[str, float]
+
+
+def heuristic_with_bound(
+    problem: Problem,
+    seed: int = 0,
+    time_limit: float | None = None,
+    params: HeuristicParams | None = None,
+    bound_params: BoundParams | None = None,
+) -> HeuristicResult:
+    """The local search's tour and the LP bound with subtour cuts, within `time_limit` seconds together
+    (None: `DEFAULT_TIME_LIMIT`). The search may use `TOUR_SHARE` of the budget (it stops earlier when
+    its rounds are done, at small sizes long before), the bound the rest; a bound stopped by the time
+    limit is the Lagrangian bound of its last priced duals, still valid, only weaker."""
+    if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
+        raise ValueError(f"time_limit: expected a positive number of seconds, got {time_limit!r}")
+    t0 = time.perf_counter()
+    budget = DEFAULT_TIME_LIMIT if time_limit is None else time_limit
+    tour, info = _run(problem, seed, TOUR_SHARE * budget, params or HeuristicParams(), None)
+    t1 = time.perf_counter()
+    lb: LPBound = lp_bound(problem, tour, deadline=t0 + budget, params=bound_params)
+    cost = info["cost"]
+    bound = min(lb.bound, cost)
+    proven = lb.bound >= cost - 1e-9 * max(1.0, abs(cost))
+    what = {"links": "LP bound of the link model with subtour cuts",
+            "arcs": "LP bound of the arc model with subtour cuts (root, no branching)",
+            "simple": "simple bound (no LP)"}[lb.model]
+    state = "solved to the end" if lb.complete else "stopped early, Lagrangian bound of the last priced duals"
+    message = f"heuristic tour; {what}, {state}" + (f" ({lb.message})" if lb.message else "")
+    stats = dict(info)
+    stats.update({"heuristic_seconds": t1 - t0, "bound_seconds": lb.seconds, "bound": lb.bound,
+                  "bound_rounds": float(lb.rounds), "bound_cuts": float(lb.cuts), "bound_priced": float(lb.priced),
+                  "bound_complete": float(lb.complete)})
+    return HeuristicResult(tour, cost, bound, proven, message, stats)

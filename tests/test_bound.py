@@ -1,0 +1,172 @@
+"""Tests of the LP lower bound (`arrange.solver.bound`) and of `solve(..., method="heuristic")` with it."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arrange.problem import Item, Placeholder, Problem, load, load_author_all
+from arrange.solver import SolveParams, check, solve
+from arrange.solver.bound import BoundParams, _link_separate, _PricedLinkLP, lp_bound
+from arrange.solver.bruteforce import bruteforce_tour
+from arrange.solver.greedy import greedy_tour
+from arrange.solver.heuristic import heuristic_tour
+from arrange.solver.links import LinkGraph
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="shared data folder not present")
+
+
+def uniform(n: int, seed: int) -> Problem:
+    """n items and n placeholders uniform in the unit square, start = end = (0, 0)."""
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(0.0, 1.0, (2 * n, 2))
+    return Problem.create([Item(tuple(v)) for v in xy[:n]], [Placeholder(tuple(v)) for v in xy[n:]], (0.0, 0.0))
+
+
+def typed(rng: np.random.Generator, n: int, types: int, spare: int, sections: int) -> Problem:
+    """A small instance with types, spare placeholders and sections."""
+    names = [f"t{k}" for k in range(types)]
+    items = [Item(tuple(rng.uniform(-1, 1, 2)), names[i % types], int(rng.integers(0, sections))) for i in range(n)]
+    places = [Placeholder(tuple(rng.uniform(-1, 1, 2)), items[i].type) for i in range(n)]
+    places += [Placeholder(tuple(rng.uniform(-1, 1, 2)), names[int(rng.integers(0, types))]) for _ in range(spare)]
+    return Problem.create(items, places, tuple(rng.uniform(-1, 1, 2)), tuple(rng.uniform(-1, 1, 2)))
+
+
+def author(size: int) -> tuple[dict[int, Problem], dict[int, float]]:
+    probs = load_author_all(DATA / "author_jra" / f"experimental_n_{size}_data.csv")
+    path = DATA / "author_jra" / "gurobi_results" / f"updated_experiment_n_{size}_results.csv"
+    with path.open() as f:
+        best = {int(r["experiment_id"]) + 1000: float(r["best_cost"]) for r in csv.DictReader(f)}
+    return probs, best
+
+
+@needs_data
+def test_link_bound_below_proven_optimum_and_close() -> None:
+    """On 100-pair author instances the LP bound is at most the proven optimum and within 0.5 % of it."""
+    probs, _ = author(100)
+    for e in sorted(probs)[:2]:
+        p = probs[e]
+        opt = solve(p, SolveParams(method="mip"))
+        assert opt.status == "optimal"
+        lb = lp_bound(p, heuristic_tour(p))
+        assert lb.model == "links" and lb.complete
+        assert lb.bound <= opt.cost * (1 + 1e-9)
+        assert lb.bound >= opt.cost * (1 - 0.005)
+
+
+@needs_data
+def test_early_stop_still_gives_a_valid_bound() -> None:
+    """Stopped after a few LP rounds, the Lagrangian bound of the last duals is still below the optimum."""
+    probs, best = author(100)
+    e = sorted(probs)[3]
+    lb = lp_bound(probs[e], None, params=BoundParams(max_rounds=3))
+    assert not lb.complete and lb.rounds == 3
+    assert math.isfinite(lb.bound)
+    assert lb.bound <= best[e] * (1 + 1e-9)
+
+
+def test_arc_bound_below_brute_force_on_typed_spare_sectioned() -> None:
+    """For types, spare placeholders and sections the arc-model LP bound never exceeds the brute-force optimum."""
+    rng = np.random.default_rng(77)
+    for _ in range(12):
+        n = int(rng.integers(2, 6))
+        p = typed(rng, n, int(rng.integers(1, 3)), int(rng.integers(0, 3)), int(rng.integers(1, 3)))
+        _, best = bruteforce_tour(p)
+        lb = lp_bound(p)
+        if p.is_single_type and len(p.sections) == 1 and p.n_items == p.n_placeholders:
+            assert lb.model == "links"
+        else:
+            assert lb.model == "arcs"
+        assert lb.bound <= best + 1e-9
+
+
+@needs_data
+def test_arc_bound_below_reference_optima() -> None:
+    """On chess and time-frame reference sets the arc-model bound is at most the published exact optimum."""
+    files = sorted((DATA / "typed" / "chess").glob("*.json"))[:2] + sorted((DATA / "timeframe46").glob("*.json"))[:3]
+    for f in files:
+        p = load(f)
+        ref = p.extras["reference"]["optimal_cost"]
+        lb = lp_bound(p)
+        assert lb.model == "arcs"
+        assert lb.bound <= ref * (1 + 1e-9)
+        assert lb.bound >= 0.95 * ref
+
+
+def test_sparse_pricing_matches_dense_reduced_costs() -> None:
+    """The optimistic-filter pricing finds exactly the links of negative reduced cost of a dense computation."""
+    p = uniform(60, 5)
+    g = LinkGraph(p)
+    lp = _PricedLinkLP(g, np.union1d(g.candidates(3), g.tour_links(greedy_tour(p))))
+    for _ in range(6):  # a few cut rounds so that cut duals are present
+        lp.h.run()
+        sets = _link_separate(g, lp.cols, lp.x(), 50, True)
+        if not sets:
+            break
+        lp.add_cuts(sets)
+    lp.h.run()
+    dual = lp.duals()
+    ids, rcs, value = lp.price(dual)
+    nn = g.n_nodes
+    pi, mu = dual[:nn], np.maximum(dual[nn:], 0.0)
+    assert lp.n_cuts > 0 and mu.max() > 0
+    masks = lp.masks[: lp.n_cuts]
+    dense = g.cost - pi[g.u] - pi[g.v] - mu @ (masks[:, g.u] != masks[:, g.v])
+    want = np.flatnonzero(dense < 0)
+    assert np.array_equal(np.sort(ids), want)
+    np.testing.assert_allclose(rcs[np.argsort(ids)], dense[want], atol=1e-9)
+    lagr = float(pi @ g.rhs + mu @ np.asarray(lp.cut_lo)) + float(np.minimum(dense, 0).sum())
+    assert value == pytest.approx(lagr, abs=1e-9)
+    assert value <= float(lp.h.getInfo().objective_function_value) + 1e-7
+
+
+def test_heuristic_method_on_300_generated_pairs_reports_bound_and_gap() -> None:
+    """At 300 generated pairs the heuristic answer has a bound below its cost, a finite gap and a checked tour."""
+    p = uniform(300, 300)
+    sol = solve(p, SolveParams(method="heuristic", time_limit=4.0))
+    res = check(p, sol.tour)
+    assert res.feasible, res.errors
+    assert sol.cost == pytest.approx(res.cost, rel=1e-12)
+    assert sol.status == "feasible"
+    assert sol.bound < sol.cost
+    assert 0.0 < sol.gap < 0.01
+    assert "LP bound" in sol.message
+    assert sol.seconds < 8.0
+    assert sol.stats["heuristic_seconds"] > 0 and sol.stats["bound_seconds"] > 0
+    assert sol.to_dict()["gap"] is not None
+
+
+def test_time_limit_caps_tour_and_bound() -> None:
+    """A short time limit on 400 pairs returns in time with a valid (finite, below cost) bound."""
+    p = uniform(400, 2)
+    sol = solve(p, SolveParams(method="heuristic", time_limit=1.5))
+    assert sol.seconds < 3.5
+    assert check(p, sol.tour).feasible
+    assert math.isfinite(sol.bound) and sol.bound < sol.cost
+
+
+def test_proven_when_bound_meets_cost() -> None:
+    """On a tiny instance the heuristic's tour is optimal and the LP meets it: status optimal, gap 0."""
+    p = Problem.create([Item((1.0, 0.0)), Item((2.0, 0.0))], [Placeholder((1.5, 0.0)), Placeholder((2.5, 0.0))],
+                       (0.0, 0.0))
+    sol = solve(p, SolveParams(method="heuristic"))
+    assert sol.status == "optimal"
+    assert sol.gap == 0.0
+    assert sol.bound == sol.cost
+
+
+def test_bad_inputs_are_named() -> None:
+    """Bad parameters and an infeasible tour are refused by name."""
+    with pytest.raises(ValueError, match="price_every"):
+        BoundParams(price_every=0)
+    with pytest.raises(ValueError, match="k"):
+        BoundParams(k=0)
+    p = uniform(5, 1)
+    bad = (greedy_tour(p)[0],) * 5
+    with pytest.raises(ValueError, match="tour"):
+        lp_bound(p, bad)
