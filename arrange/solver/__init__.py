@@ -50,10 +50,12 @@ def solve(problem: Problem, params: SolveParams | None = None) -> Solution:
         tour, _, stats = shaking_tour(problem, params.max_orders, params.prune)
         return _finish(problem, tour, "optimal", -math.inf, t0, method, stats=stats)
     if method == "heuristic":
-        from arrange.solver.heuristic import heuristic_tour
+        from arrange.solver.heuristic import heuristic_with_bound
 
-        tour = heuristic_tour(problem, seed=params.seed, time_limit=params.time_limit)
-        return _finish(problem, tour, "feasible", -math.inf, t0, method, "heuristic: no bound")
+        # local search, then the LP bound with subtour cuts, both within the time limit (default 50 s)
+        hres = heuristic_with_bound(problem, seed=params.seed, time_limit=params.time_limit)
+        return _finish(problem, hres.tour, "optimal" if hres.proven else "feasible", hres.bound, t0, method,
+                       hres.message, hres.stats)
     if method in ("mip", "pulp"):
         from arrange.solver.heuristic import heuristic_tour
 
