@@ -49,7 +49,8 @@ class LinkParams:
     cut here) or "highs" (HiGHS MIP with restarts, max_mip_rounds of them, mip_presolve and mip_options
     passed on); max_nodes: branch-and-cut node limit; node_mincut_depth: nodes up to this depth separate
     with exact min cuts, deeper ones with support components only; bb_options: HiGHS options for the
-    branch-and-cut LPs.
+    branch-and-cut LPs; rebuild_share: the branch-and-cut LP is rebuilt on the links still alive once
+    fewer than this share of its columns survive the reduced-cost test against the incumbent.
     """
 
     k: int = 8
@@ -60,12 +61,15 @@ class LinkParams:
     bb_options: tuple[tuple[str, bool | int | float | str], ...] = ()
     branching: str = "own"
     max_nodes: int = 100_000
-    node_mincut_depth: int = 0
+    node_mincut_depth: int = 1_000_000
     strong_depth: int = 4
     probe_nodes: int = 0
     probe_share: float = 0.3
     strong_candidates: int = 4
     strong_growth: float = 16.0
+    rebuild_share: float = 0.7
+    guided_rounds: int = 4000
+    guided_scale: float = 0.03
     mip_options: tuple[tuple[str, bool | int | float | str], ...] = ()
 
     def __post_init__(self) -> None:
@@ -75,6 +79,8 @@ class LinkParams:
             raise ValueError(f"max_add: expected at least 1, got {self.max_add!r}")
         if self.branching not in ("own", "highs"):
             raise ValueError(f"branching: expected 'own' or 'highs', got {self.branching!r}")
+        if not 0.0 <= self.rebuild_share <= 1.0:
+            raise ValueError(f"rebuild_share: expected 0..1, got {self.rebuild_share!r}")
         if self.max_nodes < 1:
             raise ValueError(f"max_nodes: expected at least 1, got {self.max_nodes!r}")
         if self.max_lp_rounds < 1 or self.max_mip_rounds < 1:
@@ -309,8 +315,10 @@ class _LinkLP:
         value = float(pi @ g.rhs)
         if self.masks:
             mu = np.maximum(dual[nn:], 0.0)
-            masks = np.asarray(self.masks, dtype=float)
-            mu_m = mu[np.asarray(self.mask_row)]
+            mu_all = mu[np.asarray(self.mask_row)]
+            live = np.flatnonzero(mu_all > 0.0)
+            masks = np.asarray([self.masks[k] for k in live.tolist()], dtype=float).reshape(len(live), nn)
+            mu_m = mu_all[live]
             # einsum, not BLAS: a threaded BLAS call on these small matrices costs tens of ms on a busy machine
             wv = np.einsum("k,ki->i", mu_m, masks)
             m = np.einsum("ki,kj->ij", masks * mu_m[:, None], masks)
@@ -319,32 +327,57 @@ class _LinkLP:
         return rc, value + float(np.minimum(rc, 0.0).sum())
 
 
-Node = tuple[float, int, int, np.ndarray, np.ndarray]  # bound, tie-break, depth, fixed columns, their values
+Node = tuple[float, int, int, np.ndarray, np.ndarray]  # bound, tie-break, depth, fixed link ids, their values
 
 
-def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: float, root_bound: float,
-                    root_rc: np.ndarray,
+def _rebuilt(lp: _LinkLP, params: SolveParams, keep: np.ndarray, options: tuple[tuple[str, Any], ...]) -> _LinkLP:
+    """A fresh LP over the links `keep` with every cut row of `lp`: per-solve overhead in HiGHS grows with
+    the column count, fixed columns included, so dropping links ruled out for good pays for the cold start."""
+    new = _LinkLP(lp.g, params, keep)
+    new.add_rows(lp.rows())
+    for opt, val in options:
+        new.h.setOptionValue(opt, val)
+    return new
+
+
+def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tour: Tour, best_cost: float,
+                    root_bound: float, root_rc: np.ndarray,
                     deadline: float | None, lp_params: LinkParams, stats: dict[str, float]) -> CutLoopResult:
     """Best-first branch and cut on the LP over the surviving links: subtour cuts at every node, strong
     branching near the root, then the most fractional link; reduced-cost fixing at every node; dives
-    for incumbents; pruning by the incumbent. A node's LP answer that is one tour updates the incumbent."""
-    g, h = lp.g, lp.h
-    nc = len(lp.cols)
-    cur_hi = np.ones(nc)
-    cur_lo = np.zeros(nc)
-    root_rc_cols = root_rc[lp.cols]
+    for incumbents; pruning by the incumbent. A node's LP answer that is one tour updates the incumbent.
+    Nodes hold their fixings as link ids, so the LP can be rebuilt on fewer links as the incumbent improves."""
+    g = lp.g
     heap: list[Node] = []
     counter = 0
     nodes = 0
     message = ""
     tol = 1e-9 * max(1.0, best_cost)
-    fixed_off = np.zeros(nc, dtype=bool)  # links ruled out by the root reduced costs under the incumbent
     empty_i = np.zeros(0, dtype=np.int64)
     empty_v = np.zeros(0)
+    # links ruled out by the root reduced costs under the incumbent, by link id
+    ruled_out = root_bound + np.maximum(root_rc, 0.0) > best_cost + 1e-9
+
+    def setup(new_lp: _LinkLP) -> None:
+        nonlocal lp, h, nc, cur_lo, cur_hi, fixed_off
+        lp, h, nc = new_lp, new_lp.h, len(new_lp.cols)
+        cur_lo, cur_hi = np.zeros(nc), np.ones(nc)
+        fixed_off = ruled_out[lp.cols]
+
+    h = lp.h
+    nc = 0
+    cur_lo = cur_hi = np.zeros(0)
+    fixed_off = np.zeros(0, dtype=bool)
+    setup(lp)
 
     def refix() -> None:
-        nonlocal fixed_off
-        fixed_off = root_bound + np.maximum(root_rc_cols, 0.0) > best_cost + 1e-9
+        nonlocal ruled_out, fixed_off
+        ruled_out = root_bound + np.maximum(root_rc, 0.0) > best_cost + 1e-9
+        fixed_off = ruled_out[lp.cols]
+        alive = np.flatnonzero(~fixed_off)
+        if len(alive) < lp_params.rebuild_share * nc:
+            setup(_rebuilt(lp, params, lp.cols[alive], lp_params.bb_options))
+            stats["rebuilds"] = stats.get("rebuilds", 0.0) + 1
 
     refix()
     dive: Node | None = (root_bound, -1, 0, empty_i, empty_v)
@@ -359,16 +392,19 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: f
             node, dive = dive, None
         else:
             node = heapq.heappop(heap)
-        node_bound, _, depth, fix_i, fix_v = node
+        node_bound, _, depth, fix_l, fix_v = node
         if node_bound >= best_cost - tol:
             continue
+        if np.any(ruled_out[fix_l] & (fix_v > 0.5)):
+            continue  # a link fixed to 1 here was ruled out since: no cheaper tour below this node
+        fix_c = lp.pos[fix_l]
+        present = fix_c >= 0  # links ruled out and dropped from the LP are at 0 anyway
+        fix_c, fix_cv = fix_c[present], fix_v[present]
         nodes += 1
         lo = np.zeros(nc)
         hi = np.where(fixed_off, 0.0, 1.0)
-        lo[fix_i] = fix_v
-        if np.any(hi[fix_i] < fix_v):
-            continue  # a link fixed to 1 here was ruled out since
-        hi[fix_i] = fix_v
+        lo[fix_c] = fix_cv
+        hi[fix_c] = fix_cv
         diff = np.flatnonzero((lo != cur_lo) | (hi != cur_hi)).astype(np.int32)
         if len(diff):
             h.changeColsBounds(len(diff), diff, lo[diff], hi[diff])
@@ -421,7 +457,7 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: f
             off = np.flatnonzero(free & (d > slack + 1e-9))
             on1 = np.flatnonzero(free & (d < -slack - 1e-9))
             if len(off) or len(on1):
-                fix_i = np.concatenate([fix_i, off, on1])
+                fix_l = np.concatenate([fix_l, lp.cols[off], lp.cols[on1]])
                 fix_v = np.concatenate([fix_v, np.zeros(len(off)), np.ones(len(on1))])
                 stats["node_fixed"] = stats.get("node_fixed", 0.0) + len(off) + len(on1)
         child = {0: value, 1: value}
@@ -446,20 +482,48 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, best_tour: Tour, best_cost: f
                 score = weak * 1e3 + (strong if math.isfinite(strong) else 1e6)
                 if score > best_score:
                     best_score, j, child = score, c, {0: max(value, z[0]), 1: max(value, z[1])}
+        link = lp.cols[j]
         if child[0] < best_cost - tol:
-            heapq.heappush(heap, (child[0], counter, depth + 1, np.append(fix_i, j), np.append(fix_v, 0.0)))
+            heapq.heappush(heap, (child[0], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 0.0)))
             counter += 1
         if child[1] < best_cost - tol:
-            dive = (child[1], counter, depth + 1, np.append(fix_i, j), np.append(fix_v, 1.0))
+            dive = (child[1], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 1.0))
             counter += 1
     stats["bb_nodes"] = float(nodes)
-    # reset the branching bounds so that the model is left as built
-    h.changeColsBounds(nc, np.arange(nc, dtype=np.int32), np.zeros(nc), np.ones(nc))
+    stats["bb_links"] = float(nc)
     if dive is None and all(nd[0] >= best_cost - tol for nd in heap):
         return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
     open_bounds = [nd[0] for nd in heap] + ([dive[0]] if dive is not None else [])
     bound = min(best_cost, max(root_bound, min(open_bounds)))
     return CutLoopResult(best_tour, best_cost, bound, False, message, stats)
+
+
+def lp_guided_tour(problem: Problem, g: LinkGraph, tour: Tour, rc: np.ndarray, rounds: int, seed: int,
+                   width: int = 5) -> Tour:
+    """Iterated local search from `tour` whose candidate links are, per node, the `width` links of smallest
+    LP reduced cost plus the `width` nearest: the LP points at the links an optimal tour is likely to use."""
+    from arrange.solver.localsearch import Engine
+
+    n = g.n
+    eng = Engine(problem, width, seed)
+    rc_ip = rc[: n * n].reshape(n, n)
+    w = min(width, n)
+    cand = np.full((g.n_nodes, 2 * w), -1, dtype=np.int64)
+    cand[:n, :w] = n + np.argpartition(rc_ip, w - 1, axis=1)[:, :w]
+    cand[n:2 * n, :w] = np.argpartition(rc_ip, w - 1, axis=0)[:w, :].T
+    cand[:n, w:] = eng.nb[:n, :w]
+    cand[n:2 * n, w:] = eng.nb[n:2 * n, :w]
+    cand[g.s, :w] = np.argpartition(rc[n * n : n * n + n], w - 1)[:w]
+    cand[g.e, :w] = n + np.argpartition(rc[n * n + n :], w - 1)[:w]
+    cand[g.s, w:] = eng.nb[g.s, :w]
+    cand[g.e, w:] = eng.nb[g.e, :w]
+    eng.use_candidates(cand)
+    eng.set_tour(tour)
+    eng.push_all()
+    eng.descend(2)
+    eng.ils(rounds, 30, 2, 0, 0.0, 100, 1)
+    eng.go_best()
+    return eng.tour()
 
 
 def solve_links(
@@ -540,6 +604,11 @@ def solve_links(
         bound = max(bound, value)
     # reduced-cost fixing needs the bound and the reduced costs of one and the same dual answer
     fix_value = value
+    stats["guided_ub"] = best_cost
+    if best_tour is not None and lp_params.guided_rounds > 0 and best_cost - fix_value > 1e-9 * max(1.0, best_cost):
+        rounds = min(lp_params.guided_rounds, int(lp_params.guided_scale * g.n * g.n))
+        offer(lp_guided_tour(problem, g, best_tour, rc, rounds, params.seed))
+        stats["guided_ub"] = best_cost
 
     # --- a probe: branch and cut on the links of smallest reduced cost, for a better incumbent -------
     if lp_params.branching == "own" and best_tour is not None and lp_params.probe_nodes > 0:
@@ -549,7 +618,7 @@ def solve_links(
         plp = _LinkLP(g, params, small)
         plp.add_rows(lp.rows())
         probe_stats = {"lp_rounds": 0.0, "cuts": 0.0}
-        pres = _branch_and_cut(plp, problem, best_tour, best_cost, fix_value, rc, deadline,
+        pres = _branch_and_cut(plp, problem, params, best_tour, best_cost, fix_value, rc, deadline,
                                replace(lp_params, max_nodes=lp_params.probe_nodes), probe_stats)
         stats["probe_nodes"] = probe_stats.get("bb_nodes", 0.0)
         stats["probe_links"] = float(len(small))
@@ -574,7 +643,7 @@ def solve_links(
     for opt, val in lp_params.bb_options:
         h.setOptionValue(opt, val)
     if lp_params.branching == "own" and best_tour is not None:
-        res = _branch_and_cut(lp, problem, best_tour, best_cost, fix_value, rc, deadline, lp_params, stats)
+        res = _branch_and_cut(lp, problem, params, best_tour, best_cost, fix_value, rc, deadline, lp_params, stats)
         stats["seconds"] = time.perf_counter() - t_start
         return res
     nc = len(lp.cols)

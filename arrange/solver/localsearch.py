@@ -682,6 +682,22 @@ class Engine:
         fill(n + m + 1, np.argsort(d_pe, kind="stable")[:k], np.zeros(0, dtype=np.int64), d_pe, n)
         self.nb, self.nbd, self.cnb = nb, nbd, cnb
 
+    def use_candidates(self, cand: np.ndarray) -> None:
+        """Replace the candidate lists by `cand` (nodes x width, Engine node ids, -1 padded), e.g. the links
+        of smallest LP reduced cost; each row is kept in ascending distance, as the move kernels' pruning needs."""
+        N = self.n + self.m + 2
+        if cand.ndim != 2 or cand.shape[0] != N:
+            raise ValueError(f"candidates: expected {N} rows, got shape {cand.shape}")
+        nb = np.full(cand.shape, -1, dtype=np.int64)
+        nbd = np.full(cand.shape, np.inf)
+        for v in range(N):
+            row = np.unique(cand[v][cand[v] >= 0])
+            d = np.sqrt(((self.X[row] - self.X[v]) ** 2).sum(axis=1))
+            order = np.lexsort((row, d))
+            nb[v, : len(row)] = row[order]
+            nbd[v, : len(row)] = d[order]
+        self.nb, self.nbd = nb, nbd
+
     # --- state -------------------------------------------------------------
     def set_tour(self, tour: Tour) -> None:
         """Load a feasible tour; its cost becomes the current and the best cost."""
