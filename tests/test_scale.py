@@ -62,6 +62,23 @@ def test_highs_branching_agrees_with_own_branching():
         assert own.cost == pytest.approx(highs.cost, rel=1e-9)
 
 
+def test_branch_rules_and_lp_rebuilds_agree(data_dir: Path):
+    """Reliability and strong branching, with and without LP rebuilds or the guided search, prove one optimum."""
+    probs = load_author_all(data_dir / "author_jra" / "experimental_n_100_data.csv")
+    pub = _published(data_dir, "100")
+    for k in (1003, 1010):
+        start = solve(probs[k], SolveParams(method="greedy")).tour
+        costs = []
+        for lk in (LinkParams(), LinkParams(branch_rule="strong"), LinkParams(rebuild_share=0.0, guided_rounds=0),
+                   LinkParams(rebuild_share=1.0, reliability=0)):
+            res = solve_links(probs[k], SolveParams(), start, None, lk)
+            assert res.proven and res.bound == res.cost
+            assert check(probs[k], res.tour).cost == pytest.approx(res.cost, rel=1e-12)
+            costs.append(res.cost)
+        assert max(costs) - min(costs) <= 1e-9 * costs[0]
+        assert costs[0] <= pub[k - 1000] * (1 + 1e-9)
+
+
 def test_links_round_trip_a_tour():
     """A tour's links walk back to the same tour; a broken link set gives None."""
     rng = np.random.default_rng(7)

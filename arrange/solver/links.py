@@ -9,9 +9,11 @@ x(delta(S)) >= 2 (>= 1 when S holds the end) describe it; half the variables of 
 The solve: an LP over the k nearest candidate links and the heuristic tour's links; subtour cuts on
 fractional answers (support components, then exact min cuts after shrinking links at 1); pricing of all
 n*n links with the LP duals (links of negative reduced cost join, repeat); a Lagrangian bound that is valid
-at every round; fixing to zero every link whose reduced cost plus the bound exceeds the upper bound; then
-a best-first branch and cut on the surviving links (LP re-solves with subtour cuts, branching on the most
-fractional link, dives for incumbents, fixing again whenever the incumbent improves). `branching="highs"`
+at every round; a local search on the links of smallest reduced cost for a better upper bound; fixing to
+zero every link whose reduced cost plus the bound exceeds the upper bound; then a best-first branch and cut
+on the surviving links (LP re-solves with subtour cuts from exact min cuts, reliability branching on
+pseudo-costs, dives for incumbents, fixing again whenever the incumbent improves, the LP rebuilt on fewer
+links once many are ruled out). `branching="highs"`
 runs HiGHS's MIP instead, interrupted whenever an incumbent holds subtours, cut, and restarted; on these
 models its root cut rounds cost seconds, so the own branch and cut is the default.
 """
@@ -50,7 +52,12 @@ class LinkParams:
     passed on); max_nodes: branch-and-cut node limit; node_mincut_depth: nodes up to this depth separate
     with exact min cuts, deeper ones with support components only; bb_options: HiGHS options for the
     branch-and-cut LPs; rebuild_share: the branch-and-cut LP is rebuilt on the links still alive once
-    fewer than this share of its columns survive the reduced-cost test against the incumbent.
+    fewer than this share of its columns survive the reduced-cost test against the incumbent;
+    branch_rule: "reliability" (pseudo-cost scores, strong branching on at most strong_candidates links per
+    node whose pseudo-costs rest on fewer than `reliability` observations, stopping after `lookahead` tries
+    without a better score) or "strong" (strong branching on the strong_candidates most fractional links
+    above a depth growing with the tree, most fractional below); guided_rounds / guided_scale: rounds of the
+    local search on the links of smallest reduced cost before branching (at most guided_scale * n * n).
     """
 
     k: int = 8
@@ -68,6 +75,9 @@ class LinkParams:
     strong_candidates: int = 4
     strong_growth: float = 16.0
     rebuild_share: float = 0.7
+    branch_rule: str = "reliability"
+    reliability: int = 4
+    lookahead: int = 4
     guided_rounds: int = 4000
     guided_scale: float = 0.03
     mip_options: tuple[tuple[str, bool | int | float | str], ...] = ()
@@ -79,6 +89,11 @@ class LinkParams:
             raise ValueError(f"max_add: expected at least 1, got {self.max_add!r}")
         if self.branching not in ("own", "highs"):
             raise ValueError(f"branching: expected 'own' or 'highs', got {self.branching!r}")
+        if self.branch_rule not in ("reliability", "strong"):
+            raise ValueError(f"branch_rule: expected 'reliability' or 'strong', got {self.branch_rule!r}")
+        if self.reliability < 0 or self.lookahead < 1:
+            raise ValueError(f"reliability, lookahead: expected >= 0 and >= 1, got {self.reliability!r}, "
+                             f"{self.lookahead!r}")
         if not 0.0 <= self.rebuild_share <= 1.0:
             raise ValueError(f"rebuild_share: expected 0..1, got {self.rebuild_share!r}")
         if self.max_nodes < 1:
@@ -327,7 +342,8 @@ class _LinkLP:
         return rc, value + float(np.minimum(rc, 0.0).sum())
 
 
-Node = tuple[float, int, int, np.ndarray, np.ndarray]  # bound, tie-break, depth, fixed link ids, their values
+# bound, tie-break, depth, fixed link ids, their values, parent LP value, branching link, its side (0/1), its LP value
+Node = tuple[float, int, int, np.ndarray, np.ndarray, float, int, int, float]
 
 
 def _rebuilt(lp: _LinkLP, params: SolveParams, keep: np.ndarray, options: tuple[tuple[str, Any], ...]) -> _LinkLP:
@@ -380,7 +396,31 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
             stats["rebuilds"] = stats.get("rebuilds", 0.0) + 1
 
     refix()
-    dive: Node | None = (root_bound, -1, 0, empty_i, empty_v)
+    dive: Node | None = (root_bound, -1, 0, empty_i, empty_v, math.nan, -1, -1, 0.0)
+    # pseudo-costs by link id: LP gain per unit of change in the branching link, down (0) and up (1)
+    pc_sum = np.zeros((2, g.n_links))
+    pc_cnt = np.zeros((2, g.n_links))
+
+    def learn(link: int, side: int, f: float, parent: float, child_value: float) -> None:
+        change = f if side == 0 else 1.0 - f
+        if change > 1e-9 and math.isfinite(parent):  # an infeasible child counts as reaching the incumbent
+            pc_sum[side, link] += max(min(child_value, best_cost) - parent, 0.0) / change
+            pc_cnt[side, link] += 1
+
+    def strong(c: int, x: np.ndarray, value: float) -> tuple[float, float]:
+        """LP values of both children of column c; valid bounds for them."""
+        z = [math.inf, math.inf]
+        for val in (0, 1):
+            h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([float(val)]), np.array([float(val)]))
+            h.run()
+            stats["strong_lps"] = stats.get("strong_lps", 0.0) + 1
+            if h.getModelStatus() == MS.kOptimal:
+                z[val] = float(h.getInfo().objective_function_value)
+        h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([cur_lo[c]]), np.array([cur_hi[c]]))
+        for val in (0, 1):
+            learn(int(lp.cols[c]), val, float(x[c]), value, z[val])
+        return z[0], z[1]
+
     while dive is not None or heap:
         if nodes >= lp_params.max_nodes:
             message = f"node limit {lp_params.max_nodes} reached"
@@ -392,7 +432,7 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
             node, dive = dive, None
         else:
             node = heapq.heappop(heap)
-        node_bound, _, depth, fix_l, fix_v = node
+        node_bound, _, depth, fix_l, fix_v, parent_value, b_link, b_side, b_f = node
         if node_bound >= best_cost - tol:
             continue
         if np.any(ruled_out[fix_l] & (fix_v > 0.5)):
@@ -436,6 +476,8 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
                 continue
             clean = True
             break
+        if b_link >= 0:
+            learn(b_link, b_side, b_f, parent_value, value)
         if value >= best_cost - tol:
             continue
         frac = np.abs(x - 0.5)
@@ -461,33 +503,62 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
                 fix_v = np.concatenate([fix_v, np.zeros(len(off)), np.ones(len(on1))])
                 stats["node_fixed"] = stats.get("node_fixed", 0.0) + len(off) + len(on1)
         child = {0: value, 1: value}
-        # strong branching near the root, and deeper as the tree grows (hard instances repay it)
-        if depth < lp_params.strong_depth + int(math.log2(1.0 + nodes / lp_params.strong_growth)):
-            # strong branching: try both children of the few most fractional links, keep the link whose
-            # weaker child is strongest; the children's LP values are valid bounds for them
+
+        if lp_params.branch_rule == "reliability":
+            # reliability branching: pseudo-cost product scores; links with fewer than `reliability` observations
+            # on a side are strong-branched first, until `lookahead` of them in a row fail to beat the best
+            cand = np.flatnonzero(frac < 0.5 - 1e-9)
+            links = lp.cols[cand]
+            f = x[cand]
+            seen = pc_cnt > 0
+            avg = [float(pc_sum[k][seen[k]].sum() / max(1.0, pc_cnt[k][seen[k]].sum())) if seen[k].any() else 1.0
+                   for k in (0, 1)]
+            psi = [np.where(pc_cnt[k, links] > 0, pc_sum[k, links] / np.maximum(pc_cnt[k, links], 1.0), avg[k])
+                   for k in (0, 1)]
+            est_down, est_up = f * psi[0], (1.0 - f) * psi[1]
+            score = np.maximum(est_down, 1e-6) * np.maximum(est_up, 1e-6)
+            reliable = np.minimum(pc_cnt[0, links], pc_cnt[1, links]) >= lp_params.reliability
+            order = np.argsort(-score, kind="stable")
+            best_score, best_k, tries, idle = -math.inf, int(order[0]), 0, 0
+            for k in order.tolist():
+                if reliable[k]:
+                    sc = float(score[k])
+                    zs = None
+                elif tries < lp_params.strong_candidates:
+                    tries += 1
+                    z0, z1 = strong(int(cand[k]), x, value)
+                    zs = (z0, z1)
+                    sc = max(min(z0, best_cost) - value, 1e-6) * max(min(z1, best_cost) - value, 1e-6)
+                else:
+                    continue
+                if sc > best_score:
+                    best_score, best_k, idle = sc, k, 0
+                    child = {0: value, 1: value} if zs is None else {0: max(value, zs[0]), 1: max(value, zs[1])}
+                else:
+                    idle += 1
+                    if idle >= lp_params.lookahead:
+                        break
+            j = int(cand[best_k])
+        elif depth < lp_params.strong_depth + int(math.log2(1.0 + nodes / lp_params.strong_growth)):
+            # strong branching near the root, and deeper as the tree grows: try both children of the few most
+            # fractional links, keep the link whose weaker child is strongest
             cands = np.argsort(frac)[: lp_params.strong_candidates]
             cands = cands[frac[cands] < 0.5 - 1e-9]
             best_score = -math.inf
             for c in cands.tolist():
-                z = {}
-                for val in (0, 1):
-                    h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([float(val)]),
-                                       np.array([float(val)]))
-                    h.run()
-                    stats["strong_lps"] = stats.get("strong_lps", 0.0) + 1
-                    ok = h.getModelStatus() == MS.kOptimal
-                    z[val] = float(h.getInfo().objective_function_value) if ok else math.inf
-                h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([cur_lo[c]]), np.array([cur_hi[c]]))
-                weak, strong = min(z[0], z[1]), max(z[0], z[1])
-                score = weak * 1e3 + (strong if math.isfinite(strong) else 1e6)
-                if score > best_score:
-                    best_score, j, child = score, c, {0: max(value, z[0]), 1: max(value, z[1])}
-        link = lp.cols[j]
+                z0, z1 = strong(c, x, value)
+                weak, stronger = min(z0, z1), max(z0, z1)
+                sc = weak * 1e3 + (stronger if math.isfinite(stronger) else 1e6)
+                if sc > best_score:
+                    best_score, j, child = sc, c, {0: max(value, z0), 1: max(value, z1)}
+        link = int(lp.cols[j])
+        fj = float(x[j])
         if child[0] < best_cost - tol:
-            heapq.heappush(heap, (child[0], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 0.0)))
+            heapq.heappush(heap, (child[0], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 0.0),
+                                  value, link, 0, fj))
             counter += 1
         if child[1] < best_cost - tol:
-            dive = (child[1], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 1.0))
+            dive = (child[1], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 1.0), value, link, 1, fj)
             counter += 1
     stats["bb_nodes"] = float(nodes)
     stats["bb_links"] = float(nc)
