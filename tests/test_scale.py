@@ -160,3 +160,16 @@ def test_cold_start_on_32_pairs_matches_warm_start(data_dir: Path):
     cold = solve(p, SolveParams(method="mip", warm_start=False))
     assert warm.status == cold.status == "optimal"
     assert cold.cost == pytest.approx(warm.cost, rel=1e-9)
+
+
+def test_relative_gap_is_honoured_and_reported(data_dir: Path):
+    """With --gap the link branch and cut may stop early: its bound is then honest and within the gap."""
+    p = load_author_all(data_dir / "author_jra" / "experimental_n_100_data.csv")[1010]
+    exact = solve(p, SolveParams(method="mip"))
+    loose = solve(p, SolveParams(method="mip", rel_gap=0.002))
+    assert exact.status == "optimal"
+    assert loose.status in ("optimal", "feasible")
+    assert loose.bound <= exact.cost + 1e-9 <= loose.cost + 2e-9
+    assert loose.cost - loose.bound <= 0.002 * loose.cost + 1e-9
+    if loose.status == "feasible":
+        assert "gap" in loose.message

@@ -368,7 +368,21 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
     counter = 0
     nodes = 0
     message = ""
-    tol = 1e-9 * max(1.0, best_cost)
+    # pruning tolerance: float noise, or the requested relative gap; nodes pruned only by the gap keep
+    # their bound in gap_low, which then bounds the answer
+    rel_gap = float(params.rel_gap)
+    eps_tol = 1e-9 * max(1.0, best_cost)
+    tol = max(eps_tol, rel_gap * best_cost)
+    gap_low = math.inf
+
+    def pruned(b: float) -> bool:
+        nonlocal gap_low
+        if b < best_cost - tol:
+            return False
+        if b < best_cost - eps_tol:
+            gap_low = min(gap_low, b)
+        return True
+
     empty_i = np.zeros(0, dtype=np.int64)
     empty_v = np.zeros(0)
     # links ruled out by the root reduced costs under the incumbent, by link id
@@ -433,7 +447,7 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
         else:
             node = heapq.heappop(heap)
         node_bound, _, depth, fix_l, fix_v, parent_value, b_link, b_side, b_f = node
-        if node_bound >= best_cost - tol:
+        if pruned(node_bound):
             continue
         if np.any(ruled_out[fix_l] & (fix_v > 0.5)):
             continue  # a link fixed to 1 here was ruled out since: no cheaper tour below this node
@@ -478,7 +492,7 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
             break
         if b_link >= 0:
             learn(b_link, b_side, b_f, parent_value, value)
-        if value >= best_cost - tol:
+        if pruned(value):
             continue
         frac = np.abs(x - 0.5)
         j = int(np.argmin(frac))
@@ -488,7 +502,8 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
                 cost = check(problem, tour).cost
                 if cost < best_cost:
                     best_tour, best_cost = tour, cost
-                    tol = 1e-9 * max(1.0, best_cost)
+                    eps_tol = 1e-9 * max(1.0, best_cost)
+                    tol = max(eps_tol, rel_gap * best_cost)
                     refix()
             continue
         if clean:
@@ -553,26 +568,30 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
                     best_score, j, child = sc, c, {0: max(value, z0), 1: max(value, z1)}
         link = int(lp.cols[j])
         fj = float(x[j])
-        if child[0] < best_cost - tol:
+        if not pruned(child[0]):
             heapq.heappush(heap, (child[0], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 0.0),
                                   value, link, 0, fj))
             counter += 1
-        if child[1] < best_cost - tol:
+        if not pruned(child[1]):
             dive = (child[1], counter, depth + 1, np.append(fix_l, link), np.append(fix_v, 1.0), value, link, 1, fj)
             counter += 1
     stats["bb_nodes"] = float(nodes)
     stats["bb_links"] = float(nc)
     if dive is None and all(nd[0] >= best_cost - tol for nd in heap):
-        return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
-    open_bounds = [nd[0] for nd in heap] + ([dive[0]] if dive is not None else [])
+        low = min([gap_low] + [nd[0] for nd in heap if nd[0] < best_cost - eps_tol])
+        if low >= best_cost - eps_tol:
+            return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
+        return CutLoopResult(best_tour, best_cost, low, False, "stopped at the requested relative gap", stats)
+    open_bounds = [nd[0] for nd in heap] + ([dive[0]] if dive is not None else []) + [gap_low]
     bound = min(best_cost, max(root_bound, min(open_bounds)))
     return CutLoopResult(best_tour, best_cost, bound, False, message, stats)
 
 
 def lp_guided_tour(problem: Problem, g: LinkGraph, tour: Tour, rc: np.ndarray, rounds: int, seed: int,
-                   width: int = 5) -> Tour:
+                   width: int = 5, deadline: float | None = None) -> Tour:
     """Iterated local search from `tour` whose candidate links are, per node, the `width` links of smallest
-    LP reduced cost plus the `width` nearest: the LP points at the links an optimal tour is likely to use."""
+    LP reduced cost plus the `width` nearest: the LP points at the links an optimal tour is likely to use.
+    Rounds run in chunks of 256; `deadline` (a `time.perf_counter()` value) stops between chunks."""
     from arrange.solver.localsearch import Engine
 
     n = g.n
@@ -592,7 +611,11 @@ def lp_guided_tour(problem: Problem, g: LinkGraph, tour: Tour, rc: np.ndarray, r
     eng.set_tour(tour)
     eng.push_all()
     eng.descend(2)
-    eng.ils(rounds, 30, 2, 0, 0.0, 100, 1)
+    done = 0
+    while done < rounds and (deadline is None or time.perf_counter() < deadline):
+        step = min(256, rounds - done)
+        eng.ils(step, 30, 2, 0, 0.0, 100, 1)
+        done += step
     eng.go_best()
     return eng.tour()
 
@@ -666,6 +689,8 @@ def solve_links(
     stats["lp_seconds"] = time.perf_counter() - t_start
     if best_tour is not None and bound >= best_cost - 1e-9 * max(1.0, best_cost):
         return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
+    if best_tour is not None and bound >= best_cost * (1.0 - params.rel_gap):
+        return CutLoopResult(best_tour, best_cost, bound, False, "stopped at the requested relative gap", stats)
     if not lp_done:
         if best_tour is not None and (deadline is None or time.perf_counter() < deadline):
             h.run()  # the duals must belong to the rows as they are now
@@ -678,7 +703,7 @@ def solve_links(
     stats["guided_ub"] = best_cost
     if best_tour is not None and lp_params.guided_rounds > 0 and best_cost - fix_value > 1e-9 * max(1.0, best_cost):
         rounds = min(lp_params.guided_rounds, int(lp_params.guided_scale * g.n * g.n))
-        offer(lp_guided_tour(problem, g, best_tour, rc, rounds, params.seed))
+        offer(lp_guided_tour(problem, g, best_tour, rc, rounds, params.seed, deadline=deadline))
         stats["guided_ub"] = best_cost
 
     # --- a probe: branch and cut on the links of smallest reduced cost, for a better incumbent -------
