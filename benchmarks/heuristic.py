@@ -3,8 +3,11 @@
 For each author size (100, 200, 300 pairs; `--limit` takes the first k instances) it prints and writes the
 mean, median and max gap of the heuristic tour to the published `best_cost` (solved to a 1e-4 relative gap,
 so a slightly negative gap is possible), the run times, and the ratio of the mean time to the study's mean
-Gurobi time. For `--generated` sizes it makes uniform random single-type instances (seeded) and reports
-cost, improvement over greedy and time. Results go to benchmarks/heuristic.md.
+Gurobi time; then the LP bound with subtour cuts for the tour (its time, its distance below the published
+optimum and the certified gap (cost - bound) / cost). For `--generated` sizes it makes uniform random
+single-type instances (seeded) and runs the whole `solve(..., method="heuristic")` call (tour + bound in
+one time budget), reporting cost, bound, gap, improvement over greedy and the time split. Results go to
+benchmarks/heuristic.md.
 
     .venv/bin/python benchmarks/heuristic.py --sizes 100 200 300 --limit 20 --generated 1000 2000
 """
@@ -24,9 +27,11 @@ from pathlib import Path
 import numpy as np
 
 from arrange.problem import Item, Placeholder, Problem, load_author_all, write_text_atomic
+from arrange.solver import SolveParams, solve
+from arrange.solver.bound import lp_bound
 from arrange.solver.check import check
 from arrange.solver.greedy import greedy_tour
-from arrange.solver.heuristic import HeuristicParams, heuristic_solution
+from arrange.solver.heuristic import DEFAULT_TIME_LIMIT, HeuristicParams, heuristic_solution
 from arrange.solver.localsearch import HAVE_NUMBA
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,10 +51,23 @@ class Row:
     seconds: float
     cpu_seconds: float
     gurobi_seconds: float
+    bound: float
+    bound_seconds: float
+    bound_complete: bool
 
     @property
     def gap_pct(self) -> float:
         return 100.0 * (self.cost / self.reference - 1.0)
+
+    @property
+    def certified_pct(self) -> float:
+        """(cost - bound) / cost in %: what the answer itself proves."""
+        return 100.0 * (self.cost - self.bound) / self.cost
+
+    @property
+    def bound_below_pct(self) -> float:
+        """How far the bound lies below the published optimum, in %."""
+        return 100.0 * (1.0 - self.bound / self.reference)
 
 
 def published(size: int) -> dict[int, tuple[float, float]]:
@@ -68,7 +86,26 @@ def run_one(p: Problem, name: str, seed: int, time_limit: float | None, params: 
     if not res.feasible:
         raise SystemExit(f"{name}: infeasible heuristic tour: {res.errors}")
     greedy = check(p, greedy_tour(p)).cost
-    return Row(name, p.n_items, res.cost, greedy, reference, sol.seconds, cpu, gurobi_s)
+    lb = lp_bound(p, sol.tour)
+    if lb.bound > res.cost * (1 + 1e-9) or (reference == reference and lb.bound > reference * (1 + 1e-9)):
+        raise SystemExit(f"{name}: bound {lb.bound!r} above a tour cost")
+    return Row(name, p.n_items, res.cost, greedy, reference, sol.seconds, cpu, gurobi_s, lb.bound, lb.seconds,
+               lb.complete)
+
+
+def run_generated(p: Problem, seed: int, time_limit: float | None) -> tuple[Row, dict[str, float]]:
+    """The whole `solve(method="heuristic")` call: tour and bound within one time budget."""
+    c0 = time.process_time()
+    sol = solve(p, SolveParams(method="heuristic", time_limit=time_limit, seed=seed))
+    cpu = time.process_time() - c0
+    res = check(p, sol.tour)
+    if not res.feasible or sol.status not in ("feasible", "optimal"):
+        raise SystemExit(f"{p.name}: {sol.status}: {res.errors} {sol.message}")
+    greedy = check(p, greedy_tour(p)).cost
+    st = sol.stats
+    row = Row(p.name, p.n_items, res.cost, greedy, float("nan"), sol.seconds, cpu, float("nan"), sol.bound,
+              st["bound_seconds"], bool(st["bound_complete"]))
+    return row, st
 
 
 def generated(n: int, seed: int) -> Problem:
@@ -93,6 +130,19 @@ def summary_author(size: int, rows: list[Row], g_mean: float) -> str:
     )
 
 
+def summary_bound(size: int, rows: list[Row]) -> str:
+    """The LP bound's row: time, distance below the published optimum, certified gap of the heuristic tour."""
+    below = [r.bound_below_pct for r in rows]
+    cert = [r.certified_pct for r in rows]
+    bt = [r.bound_seconds for r in rows]
+    tot = [r.seconds + r.bound_seconds for r in rows]
+    return (
+        f"| {size} | {len(rows)} | {statistics.fmean(bt):.3f} | {max(bt):.3f} | {statistics.fmean(tot):.3f} "
+        f"| {statistics.fmean(below):.4f} | {max(below):.4f} | {statistics.fmean(cert):.4f} | {max(cert):.4f} "
+        f"| {sum(r.bound_complete for r in rows)} |"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="*", default=[100, 200, 300], help="author sizes (100, 200, 300)")
@@ -100,7 +150,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--generated", type=int, nargs="*", default=[], help="sizes of generated instances, e.g. 1000 2000")
     ap.add_argument("--generated-count", type=int, default=2, help="generated instances per size")
     ap.add_argument("--time-limit", type=float, default=None, help="wall-time cap per author instance (s)")
-    ap.add_argument("--generated-time-limit", type=float, default=50.0, help="wall-time cap per generated instance")
+    ap.add_argument("--generated-time-limit", type=float, default=None,
+                    help=f"time limit of the solve call per generated instance (default: the solver's, "
+                         f"{DEFAULT_TIME_LIMIT:g} s)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=OUT, help="markdown table to write ('-' for none)")
     args = ap.parse_args(argv)
@@ -110,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     heuristic_solution(generated(20, 0), params=HeuristicParams(rounds=10))
 
     lines_author: list[str] = []
+    lines_bound: list[str] = []
     per_instance: list[str] = []
     for size in args.sizes:
         ref = published(size)
@@ -121,20 +174,26 @@ def main(argv: list[str] | None = None) -> int:
             r = run_one(probs[e], f"n{size}#{e}", args.seed, args.time_limit, params, best, dt)
             rows.append(r)
             print(f"{r.name}: cost {r.cost:.6f} published {best:.6f} gap {r.gap_pct:+.4f}% "
-                  f"time {r.seconds:.3f}s cpu {r.cpu_seconds:.3f}s (Gurobi {dt:.2f}s)", flush=True)
+                  f"time {r.seconds:.3f}s cpu {r.cpu_seconds:.3f}s (Gurobi {dt:.2f}s) bound {r.bound:.6f} "
+                  f"({r.bound_below_pct:.4f}% below, {r.bound_seconds:.3f}s)", flush=True)
             if r.gap_pct < -1e-7:
                 per_instance.append(f"- {r.name}: heuristic {r.cost:.9f} < published {best:.9f}")
         line = summary_author(size, rows, statistics.fmean(dt for _, dt in ref.values()))
         print(line, flush=True)
         lines_author.append(line)
+        line = summary_bound(size, rows)
+        print(line, flush=True)
+        lines_bound.append(line)
 
     lines_gen: list[str] = []
     for n in args.generated:
         for k in range(args.generated_count):
             p = generated(n, k)
-            r = run_one(p, p.name, args.seed, args.generated_time_limit, params, float("nan"), float("nan"))
-            line = (f"| {p.name} | {n} | {r.cost:.4f} | {r.greedy:.4f} | {100 * (1 - r.cost / r.greedy):.1f} "
-                    f"| {r.seconds:.1f} | {r.cpu_seconds:.1f} |")
+            r, st = run_generated(p, args.seed, args.generated_time_limit)
+            line = (f"| {p.name} | {n} | {r.cost:.4f} | {r.bound:.4f} | {r.certified_pct:.3f} "
+                    f"| {'yes' if r.bound_complete else 'no'} | {r.greedy:.4f} | {100 * (1 - r.cost / r.greedy):.1f} "
+                    f"| {r.seconds:.1f} | {st['heuristic_seconds']:.1f} | {r.bound_seconds:.1f} "
+                    f"| {r.cpu_seconds:.1f} | {int(st['rounds'])} |")
             print(line, flush=True)
             lines_gen.append(line)
 
@@ -167,6 +226,16 @@ def main(argv: list[str] | None = None) -> int:
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
                 *lines_author,
                 "",
+                "LP bound with subtour cuts for each heuristic tour (`bound.lp_bound`, run to the end):",
+                "below % = 1 - bound / published optimum; certified % = (heuristic cost - bound) / cost, the gap",
+                "the answer proves by itself; total s = heuristic + bound, what `solve(method=\"heuristic\")` costs;",
+                "complete = LP solved to the end (no violated cut found, no link of negative reduced cost).",
+                "",
+                "| pairs | instances | bound mean s | bound max s | total mean s | below % mean | below % max "
+                "| certified % mean | certified % max | complete |",
+                "|---|---|---|---|---|---|---|---|---|---|",
+                *lines_bound,
+                "",
             ]
             if per_instance:
                 doc += ["Tours cheaper than published:", "", *per_instance, ""]
@@ -174,10 +243,16 @@ def main(argv: list[str] | None = None) -> int:
             doc += [
                 "## Generated instances (uniform in the unit square, start = end = (0, 0))",
                 "",
-                f"Wall-time cap {args.generated_time_limit:g} s per instance.",
+                "The whole call `solve(problem, SolveParams(method=\"heuristic\", time_limit="
+                f"{args.generated_time_limit}))` per instance (None: the default budget of {DEFAULT_TIME_LIMIT:g} s "
+                "for tour + bound; the local search may use 60 % of it, the bound the rest). gap % = (cost - bound)",
+                "/ cost with the LP bound with subtour cuts; complete = the LP was solved to the end before the",
+                "time limit. seconds = the whole call (wall); heuristic s / bound s = its split; rounds = ILS rounds",
+                "done.",
                 "",
-                "| instance | pairs | cost | greedy | better than greedy % | seconds | CPU s |",
-                "|---|---|---|---|---|---|---|",
+                "| instance | pairs | cost | LP bound | gap % | complete | greedy | better than greedy % | seconds "
+                "| heuristic s | bound s | CPU s | rounds |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
                 *lines_gen,
                 "",
             ]

@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 from arrange.problem import Item, Placeholder, Problem, load, load_author_all
+from arrange.solver import SolveParams, solve
 from arrange.solver.bruteforce import bruteforce_tour
 from arrange.solver.check import check
 from arrange.solver.greedy import greedy_tour
-from arrange.solver.heuristic import HeuristicParams, heuristic_solution, heuristic_tour
+from arrange.solver.heuristic import HeuristicParams, heuristic_solution, heuristic_tour, start_tour
 from arrange.solver.localsearch import Engine, seq_cost
 from arrange.solver.types import Move
 
@@ -59,6 +60,31 @@ def test_feasible_and_not_worse_than_greedy_on_random_variants(k: int) -> None:
     res = check(p, tour)
     assert res.feasible, res.errors
     assert res.cost <= check(p, greedy_tour(p)).cost + 1e-9
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 50])
+def test_fast_start_is_the_greedy_tour(n: int) -> None:
+    """The array-based start for one type and one section follows greedy's rule: the same tour."""
+    p = random_problem(np.random.default_rng(300 + n), n, 1, 0, 1)
+    assert start_tour(p) == greedy_tour(p)
+
+
+def test_start_on_typed_problems_is_greedy() -> None:
+    """With types, spares or sections the start is greedy's tour itself."""
+    (p,) = variants(17, 1, 20, 20)
+    assert start_tour(p) == greedy_tour(p)
+
+
+@pytest.mark.parametrize("k", range(6))
+def test_heuristic_method_passes_the_checker(k: int) -> None:
+    """`solve(method="heuristic")` tours on random variants pass the independent checker; bound <= cost."""
+    (p,) = variants(500 + k, 1, 5, 40)
+    sol = solve(p, SolveParams(method="heuristic", seed=k))
+    res = check(p, sol.tour)
+    assert res.feasible, res.errors
+    assert math.isclose(sol.cost, res.cost, rel_tol=1e-12)
+    assert sol.bound <= sol.cost + 1e-9
+    assert sol.status in ("feasible", "optimal")
 
 
 def test_same_seed_same_tour() -> None:
@@ -227,11 +253,14 @@ def test_plain_python_kernels_give_the_same_tour() -> None:
 
 @pytest.mark.slow
 def test_two_thousand_pairs_within_a_minute() -> None:
-    """A generated 2,000-pair instance returns a checked tour within 60 s under a 50 s cap."""
+    """A generated 2,000-pair instance: `solve(method="heuristic")` with its default budget returns a checked
+    tour and an LP bound within 60 s, gap below 1 %."""
     rng = np.random.default_rng(2000)
     xy = rng.uniform(0, 1, (4000, 2))
     p = Problem.create([Item(tuple(v)) for v in xy[:2000]], [Placeholder(tuple(v)) for v in xy[2000:]], (0.0, 0.0))
-    sol = heuristic_solution(p, seed=0, time_limit=50.0)
+    sol = solve(p, SolveParams(method="heuristic"))
     assert sol.seconds < 60.0
     assert check(p, sol.tour).feasible
     assert sol.cost < 0.8 * check(p, greedy_tour(p)).cost
+    assert sol.bound < sol.cost
+    assert sol.gap < 0.01

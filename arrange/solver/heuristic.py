@@ -45,29 +45,36 @@ class HeuristicParams:
     max_reassign_n: largest item count for which the assignment is used;
     chunk: rounds per compiled call (the time cap is checked between chunks);
     place_kicks: per mille of kicks that re-choose a placeholder (typed or spare problems only);
-    accept_ppm: a round that ends within this many parts per million of the best tour is kept;
+    accept_ppm: a round that ends within this many parts per million of the best tour is kept, at up to
+    `accept_ref_n` items; above, the window shrinks as accept_ref_n / n (a kick moves a few pairs, so the
+    window follows one pair's share of the tour: 300 ppm at 2,000 pairs lost 0.2 % of length);
     patience, max_strength: every `patience` rounds without progress add a kick step, up to `max_strength`;
     pair_reverse: try reversals of runs of whole pairs also on single-type one-section problems (always on
-    otherwise, where 2-opt is often blocked by types or sections; on the 300-pair author sets it cut the
-    mean gap from 0.115 % to 0.083 % at equal CPU time).
+    otherwise, where 2-opt is often blocked by types or sections).
+    The defaults were tuned on the author sets (seed 0, first 100 / 20 instances, CPU time on this machine):
+    10 neighbours, Or-opt up to 3 pairs and a 300 ppm acceptance reach 0.075-0.084 % mean gap at 100 pairs
+    in 400 rounds (0.057 s), where the earlier 8 / 2 / 0 ppm with pair reversals needed 1200 rounds (0.16 s)
+    for 0.074 %; at 300 pairs 0.074 % in 1.6 s against 0.083 % in 2.9 s. Pair reversals, on here, cost
+    more than they gave at these settings.
     """
 
     rounds: int | None = None
-    rounds_scale: float = 1200.0
-    rounds_power: float = 2.5
-    min_rounds: int = 1000
-    max_rounds: int = 40_000
-    neighbours: int = 8
+    rounds_scale: float = 400.0
+    rounds_power: float = 3.2
+    min_rounds: int = 400
+    max_rounds: int = 100_000
+    neighbours: int = 10
     max_bridge: int = 30
-    or_len: int = 2
+    or_len: int = 3
     reassign_every: int = 0
     max_reassign_n: int = 2500
     chunk: int = 256
     place_kicks: int = 500
-    accept_ppm: float = 0.0
+    accept_ppm: float = 300.0
+    accept_ref_n: int = 100
     patience: int = 100
     max_strength: int = 1
-    pair_reverse: bool = True
+    pair_reverse: bool = False
 
     def __post_init__(self) -> None:
         if self.rounds is not None and self.rounds < 0:
@@ -90,6 +97,8 @@ class HeuristicParams:
             raise ValueError(f"place_kicks: expected 0..1000 (per mille), got {self.place_kicks!r}")
         if not 0 <= self.accept_ppm <= 1e5:
             raise ValueError(f"accept_ppm: expected 0..100000, got {self.accept_ppm!r}")
+        if self.accept_ref_n < 1:
+            raise ValueError(f"accept_ref_n: expected at least 1, got {self.accept_ref_n!r}")
         if self.patience < 1 or self.max_strength < 1:
             raise ValueError(f"patience, max_strength: expected >= 1, got {self.patience!r}, {self.max_strength!r}")
         if self.chunk < 1:
@@ -172,13 +181,14 @@ def _run(
     # under a time cap, stop the rounds early enough for the final polish (it costs about the first one)
     stop = None if deadline is None else deadline - min(0.3 * (deadline - t0), 1.5 * t_polish)
     rounds = params.round_count(problem.n_items)
+    accept = params.accept_ppm * min(1.0, params.accept_ref_n / max(1, problem.n_items))
     chunk = max(1, params.chunk)
     done = 0
     while done < rounds:
         if stop is not None and time.perf_counter() > stop:
             break
         step = min(chunk, rounds - done)
-        got = eng.ils(step, params.max_bridge, params.or_len, params.place_kicks, params.accept_ppm,
+        got = eng.ils(step, params.max_bridge, params.or_len, params.place_kicks, accept,
                        params.patience, params.max_strength)
         done += got
         if got < step:
