@@ -11,7 +11,7 @@ import pytest
 
 from arrange.problem import Item, Placeholder, Problem, load_author_all
 from arrange.solver import SolveParams, check, solve
-from arrange.solver.flows import source_min_cuts
+from arrange.solver.flows import components, source_min_cuts
 from arrange.solver.links import LinkGraph, LinkParams, applies, solve_links
 
 
@@ -173,3 +173,19 @@ def test_relative_gap_is_honoured_and_reported(data_dir: Path):
     assert loose.cost - loose.bound <= 0.002 * loose.cost + 1e-9
     if loose.status == "feasible":
         assert "gap" in loose.message
+
+
+def test_components_match_scipy():
+    """The union-find parts equal scipy's connected components on random multigraphs (loops included)."""
+    from scipy.sparse import coo_array
+    from scipy.sparse.csgraph import connected_components
+
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        n, m = int(rng.integers(1, 40)), int(rng.integers(0, 60))
+        u, v = rng.integers(0, n, m), rng.integers(0, n, m)
+        count, lab = components(n, u, v)
+        ref_count, ref = connected_components(coo_array((np.ones(m), (u, v)), shape=(n, n)).tocsr(), directed=False)
+        assert count == ref_count
+        assert len(set(zip(lab.tolist(), ref.tolist(), strict=True))) == count
+        assert lab.min() == 0 and lab.max() == count - 1

@@ -109,3 +109,39 @@ def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: in
     indptr = np.searchsorted(tail, np.arange(n + 1)).astype(np.int64)
     return _cuts_kernel(n, indptr, head.astype(np.int64), rev.astype(np.int64), cap, int(src), float(limit),
                         int(max_cuts), np.zeros(n, dtype=np.bool_))
+
+
+@_jit
+def _label_kernel(n, u, v):  # pragma: no cover - compiled
+    parent = np.arange(n)
+    for k in range(len(u)):
+        a = u[k]
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        b = v[k]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a != b:
+            if a < b:
+                parent[b] = a
+            else:
+                parent[a] = b
+    labels = np.full(n, -1, dtype=np.int64)
+    count = 0
+    for a in range(n):
+        r = a
+        while parent[r] != r:
+            r = parent[r]
+        if labels[r] < 0:
+            labels[r] = count
+            count += 1
+        labels[a] = labels[r]
+    return count, labels
+
+
+def components(n: int, u: np.ndarray, v: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected parts of the graph on nodes 0..n-1 with links u[k]-v[k]: (count, label per node), labels
+    numbered in order of each part's smallest node (union-find; faster than building a sparse matrix)."""
+    return _label_kernel(int(n), np.ascontiguousarray(u, dtype=np.int64), np.ascontiguousarray(v, dtype=np.int64))

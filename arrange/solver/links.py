@@ -28,12 +28,10 @@ from typing import Any
 
 import highspy
 import numpy as np
-from scipy.sparse import coo_array
-from scipy.sparse.csgraph import connected_components
 
 from arrange.problem import Problem
 from arrange.solver.check import check
-from arrange.solver.flows import source_min_cuts
+from arrange.solver.flows import components, source_min_cuts
 from arrange.solver.greedy import greedy_tour
 from arrange.solver.mip import CutLoopResult, new_highs
 from arrange.solver.types import Move, SolveParams, Tour
@@ -183,13 +181,10 @@ class LinkGraph:
             return None
         return tuple(moves)
 
-    def components(self, ids: np.ndarray, weight: np.ndarray) -> tuple[int, np.ndarray]:
-        """Connected parts of the links `ids` plus the virtual link end-start."""
-        u = np.concatenate([self.u[ids], [self.e]])
-        v = np.concatenate([self.v[ids], [self.s]])
-        w = np.concatenate([weight, [1.0]])
-        g = coo_array((w, (u, v)), shape=(self.n_nodes, self.n_nodes)).tocsr()
-        return connected_components(g, directed=False)
+    def components(self, ids: np.ndarray, weight: np.ndarray | None = None) -> tuple[int, np.ndarray]:
+        """Connected parts of the links `ids` plus the virtual link end-start (weights do not matter)."""
+        return components(self.n_nodes, np.concatenate([self.u[ids], [self.e]]),
+                          np.concatenate([self.v[ids], [self.s]]))
 
     def separate(self, ids: np.ndarray, x: np.ndarray, max_cuts: int = 400) -> list[np.ndarray]:
         """Node sets S (without start) whose subtour cut is violated by link values x on links ids."""
@@ -203,8 +198,7 @@ class LinkGraph:
         v = np.concatenate([self.v[ids], [self.s]])
         w = np.concatenate([x, [1.0]])
         one = w >= 1.0 - 1e-9
-        g1 = coo_array((np.ones(int(one.sum())), (u[one], v[one])), shape=(self.n_nodes, self.n_nodes))
-        n_sup, sup = connected_components(g1.tocsr(), directed=False)
+        n_sup, sup = components(self.n_nodes, u[one], v[one])
         if n_sup <= 2:
             return []
         su, sv = sup[u], sup[v]
@@ -701,8 +695,10 @@ def solve_links(
     # reduced-cost fixing needs the bound and the reduced costs of one and the same dual answer
     fix_value = value
     stats["guided_ub"] = best_cost
-    if best_tour is not None and lp_params.guided_rounds > 0 and best_cost - fix_value > 1e-9 * max(1.0, best_cost):
+    rounds = 0
+    if lp_params.guided_rounds > 0:  # below 100 rounds (about 58 pairs) the search does not repay its set-up
         rounds = min(lp_params.guided_rounds, int(lp_params.guided_scale * g.n * g.n))
+    if best_tour is not None and rounds >= 100 and best_cost - fix_value > 1e-9 * max(1.0, best_cost):
         offer(lp_guided_tour(problem, g, best_tour, rc, rounds, params.seed, deadline=deadline))
         stats["guided_ub"] = best_cost
 

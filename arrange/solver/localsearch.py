@@ -646,40 +646,43 @@ class Engine:
         self.can_bridge = bool((self.blast > self.bfirst).any())
 
     def _neighbours(self, problem: Problem, k: int) -> None:
-        """Candidates of every node: its k nearest of the other side plus the k//2 nearest of its type."""
+        """Candidates of every node: its k nearest of the other side plus the k//2 nearest of its type,
+        in ascending distance (ties by node id)."""
         n, m = self.n, self.m
         N = n + m + 2
-        dip = problem.d_item_place
-        compat = problem.compatible
+        dip = np.asarray(problem.d_item_place, dtype=float)
+        compat = np.asarray(problem.compatible, dtype=bool)
         kc = max(1, k // 2)
         width = k + kc
         nb = np.full((N, width), -1, dtype=np.int64)
         nbd = np.full((N, width), np.inf)
         cnb = np.full((N, max(k, 1)), -1, dtype=np.int64)
 
-        def fill(v: int, near: np.ndarray, same: np.ndarray, dists: np.ndarray, offset: int) -> None:
-            cand = np.unique(np.concatenate([near, same]))
-            order = np.lexsort((cand, dists[cand]))
-            cand = cand[order][:width]
-            nb[v, : len(cand)] = cand + offset
-            nbd[v, : len(cand)] = dists[cand]
+        def pick(d: np.ndarray, ok: np.ndarray, rows: slice, offset: int) -> None:
+            """Rows of d (distances to the other side) with same-type flags ok: fill nb, nbd and cnb."""
+            order = np.argsort(d, axis=1, kind="stable")
+            same = np.take_along_axis(ok, order, axis=1)
+            rank = np.cumsum(same, axis=1) - 1
+            near = np.arange(d.shape[1])[None, :] < k
+            for mask, out, wide in (((near | (same & (rank < kc))), None, width), (same, cnb, cnb.shape[1])):
+                pos = np.argsort(~mask, axis=1, kind="stable")[:, :wide]
+                valid = np.take_along_axis(mask, pos, axis=1)
+                node = np.take_along_axis(order, pos, axis=1)
+                ids = np.where(valid, node + offset, -1)
+                if out is None:
+                    nb[rows, : ids.shape[1]] = ids
+                    nbd[rows, : ids.shape[1]] = np.where(valid, np.take_along_axis(d, node, axis=1), np.inf)
+                else:
+                    out[rows, : ids.shape[1]] = ids
 
-        order_i = np.argsort(dip, axis=1, kind="stable")
-        for i in range(n):
-            row = order_i[i]
-            same = row[compat[i, row]]
-            fill(i, row[:k], same[:kc], dip[i], n)
-            cs = same[: cnb.shape[1]]
-            cnb[i, : len(cs)] = cs + n
-        order_p = np.argsort(dip.T, axis=1, kind="stable")
-        for p in range(m):
-            row = order_p[p]
-            same = row[compat[row, p]]
-            fill(n + p, row[:k], same[:kc], dip[:, p], 0)
-        d_si = problem.d_start_item
-        fill(n + m, np.argsort(d_si, kind="stable")[:k], np.zeros(0, dtype=np.int64), d_si, 0)
-        d_pe = problem.d_place_end
-        fill(n + m + 1, np.argsort(d_pe, kind="stable")[:k], np.zeros(0, dtype=np.int64), d_pe, n)
+        pick(dip, compat, slice(0, n), n)
+        pick(dip.T, compat.T, slice(n, n + m), 0)
+        cnb[n:] = -1  # placeholders, start and end have no same-type placeholder candidates
+        for v, d, offset in ((n + m, np.asarray(problem.d_start_item, dtype=float), 0),
+                             (n + m + 1, np.asarray(problem.d_place_end, dtype=float), n)):
+            near = np.argsort(d, kind="stable")[:k]
+            nb[v, : len(near)] = near + offset
+            nbd[v, : len(near)] = d[near]
         self.nb, self.nbd, self.cnb = nb, nbd, cnb
 
     def use_candidates(self, cand: np.ndarray) -> None:
