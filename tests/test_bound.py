@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -170,3 +171,13 @@ def test_bad_inputs_are_named() -> None:
     bad = (greedy_tour(p)[0],) * 5
     with pytest.raises(ValueError, match="tour"):
         lp_bound(p, bad)
+
+
+def test_past_deadline_falls_back_to_the_simple_bound() -> None:
+    """With no time left the bound is the simple one, labelled so, and still below the optimum."""
+    p = uniform(30, 3)
+    lb = lp_bound(p, deadline=time.perf_counter())
+    assert lb.model == "simple" and lb.rounds == 0 and not lb.complete
+    opt = solve(p, SolveParams(method="mip"))
+    assert opt.status == "optimal"
+    assert lb.bound <= opt.cost + 1e-9

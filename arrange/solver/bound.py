@@ -318,10 +318,12 @@ def _link_bound(problem: Problem, tour: Tour | None, deadline: float | None, par
     if not priced_now and dual is not None:
         _, _, value = lp.price(dual)  # the duals of the last optimal LP answer
         bound = max(bound, value)
+    model = "links"
     if not math.isfinite(bound):
         bound = simple_bound(problem)
-        message = (message + "; " if message else "") + "no LP answer in time, simple bound"
-    return LPBound(bound, rounds, cuts, priced, time.perf_counter() - t0, complete, "links", message)
+        model = "simple"
+        message = (message + "; " if message else "") + "no LP answer in time"
+    return LPBound(bound, rounds, cuts, priced, time.perf_counter() - t0, complete, model, message)
 
 
 # --- the arc model (types, spares, sections) ------------------------------------------------------
@@ -359,9 +361,8 @@ def _arc_bound(problem: Problem, tour: Tour | None, deadline: float | None, para
             h.setOptionValue("time_limit", h.getRunTime() + max(rest, 1e-3))  # counted over all runs
         h.run()
         status = h.getModelStatus()
-        if status == MS.kInfeasible:
-            message = "the LP relaxation is infeasible"
-            bound = math.inf
+        if status == MS.kInfeasible:  # not expected for a problem with a tour: keep the rounds' bound
+            message = "the LP relaxation was reported infeasible"
             break
         if status != MS.kOptimal:
             message = f"LP stopped: {h.modelStatusToString(status)}"

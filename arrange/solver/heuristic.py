@@ -252,9 +252,14 @@ def heuristic_with_bound(
     proven = lb.bound >= cost - 1e-9 * max(1.0, abs(cost))
     what = {"links": "LP bound of the link model with subtour cuts",
             "arcs": "LP bound of the arc model with subtour cuts (root, no branching)",
-            "simple": "simple bound (no LP)"}[lb.model]
-    state = "solved to the end" if lb.complete else "stopped early, Lagrangian bound of the last priced duals"
-    message = f"heuristic tour; {what}, {state}" + (f" ({lb.message})" if lb.message else "")
+            "simple": "simple bound (entries and carries at their cheapest; no LP in time)"}[lb.model]
+    if lb.model == "simple":
+        message = f"heuristic tour; {what}" + (f" ({lb.message})" if lb.message else "")
+    else:
+        state = "solved to the end" if lb.complete else (
+            "stopped early, Lagrangian bound of the last priced duals" if lb.model == "links"
+            else "stopped early, LP value of the last round")
+        message = f"heuristic tour; {what}, {state}" + (f" ({lb.message})" if lb.message else "")
     stats = dict(info)
     stats.update({"heuristic_seconds": t1 - t0, "bound_seconds": lb.seconds, "bound": lb.bound,
                   "bound_rounds": float(lb.rounds), "bound_cuts": float(lb.cuts), "bound_priced": float(lb.priced),
