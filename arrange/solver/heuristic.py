@@ -3,8 +3,9 @@
 Start from the greedy tour (or a given one) with its placeholders re-chosen by a
 linear assignment for its item order, then descend on the alternating sequence
 (`localsearch`): node 2-opt, Or-opt of short even segments (both orientations),
-reversal of runs of whole pairs, and placeholder swaps (a spare for a used one,
-or two items of a type trading places). Then repeat a bounded number of rounds:
+reversal of runs of whole pairs (by default only where types or sections block 2-opt),
+and placeholder swaps (a spare for a used one, or two items of a type trading places).
+Then repeat a bounded number of rounds:
 kick (a double bridge of two adjacent runs of pairs inside one section block,
 or, where types, spares or sections leave the assignment open, a random
 placeholder re-choice), descend, keep the round if the tour is not longer.
