@@ -189,3 +189,13 @@ def test_components_match_scipy():
         assert count == ref_count
         assert len(set(zip(lab.tolist(), ref.tolist(), strict=True))) == count
         assert lab.min() == 0 and lab.max() == count - 1
+
+
+@pytest.mark.slow
+def test_300_pairs_1085_not_misled_by_lp_tolerances(data_dir: Path):
+    """300-pair instance 1085: HiGHS once stopped a node at a tour 6.5e-8 above the node's optimum; the exact
+    Lagrangian node bounds branch on and reach the published cost (about a minute)."""
+    p = load_author_all(data_dir / "author_jra" / "experimental_n_300_data.csv")[1085]
+    sol = solve(p, SolveParams(method="mip"))
+    assert sol.status == "optimal" and sol.bound == sol.cost
+    assert sol.cost <= _published(data_dir, "300")[85] * (1 + 1e-12)

@@ -28,6 +28,7 @@ from typing import Any
 
 import highspy
 import numpy as np
+from scipy.sparse import coo_array, csr_array
 
 from arrange.problem import Problem
 from arrange.solver.check import check
@@ -38,6 +39,7 @@ from arrange.solver.types import Move, SolveParams, Tour
 
 MS = highspy.HighsModelStatus
 VIOL = 1e-6  # a cut counts as violated when its left side is this far below its right side
+EPS_REL = 1e-10  # nodes whose bound is within this share of the incumbent hold no cheaper tour
 
 
 @dataclass(frozen=True)
@@ -239,6 +241,9 @@ class _LinkLP:
         self.masks: list[np.ndarray] = []  # node masks of the cut rows (a row may sum several)
         self.mask_row: list[int] = []  # the cut row of each mask
         self.cut_rhs: list[float] = []
+        # the constraint matrix as triplets (row, column position, value), for exact reduced costs
+        self._trip: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._at: csr_array | None = None
         self.add_cols(cols)
 
     def add_cols(self, ids: np.ndarray) -> None:
@@ -267,6 +272,10 @@ class _LinkLP:
             value.extend(ent.values())
         self.h.addCols(len(ids), g.cost[ids], np.zeros(len(ids)), np.ones(len(ids)), len(index), starts,
                        np.asarray(index, dtype=np.int32), np.asarray(value))
+        lengths = np.diff(np.append(starts, len(index)))
+        self._trip.append((np.asarray(index, dtype=np.int64),
+                           np.repeat(len(self.cols) + np.arange(len(ids)), lengths), np.asarray(value)))
+        self._at = None
         self.pos[ids] = len(self.cols) + np.arange(len(ids))
         self.cols = np.concatenate([self.cols, ids])
 
@@ -297,6 +306,10 @@ class _LinkLP:
             self.cut_rhs.append(float(lo[k]))
         idx = np.concatenate(index) if index else np.zeros(0, dtype=np.int32)
         val = np.concatenate(value) if value else np.zeros(0)
+        first = g.n_nodes + len(self.cut_rhs) - len(rows)
+        lengths = np.diff(np.append(starts, len(idx)))
+        self._trip.append((np.repeat(first + np.arange(len(rows)), lengths), idx.astype(np.int64), val))
+        self._at = None
         self.h.addRows(len(rows), lo, np.full(len(rows), highspy.kHighsInf), len(idx), starts, idx, val)
 
     def add_cuts(self, sets: list[np.ndarray]) -> None:
@@ -313,6 +326,23 @@ class _LinkLP:
 
     def x(self) -> np.ndarray:
         return np.asarray(self.h.getSolution().col_value)
+
+    def lagrangian(self, lo: np.ndarray, hi: np.ndarray) -> tuple[float, np.ndarray]:
+        """A lower bound on every tour within the column bounds lo..hi, and the reduced costs it rests on,
+        from the current row duals recomputed here: valid for any duals (the cut duals clipped at 0), so
+        it does not inherit the LP solver's feasibility tolerances."""
+        nn = self.g.n_nodes
+        n_rows = nn + len(self.cut_rhs)
+        if self._at is None:
+            r = np.concatenate([t[0] for t in self._trip])
+            c = np.concatenate([t[1] for t in self._trip])
+            val = np.concatenate([t[2] for t in self._trip])
+            self._at = coo_array((val, (c, r)), shape=(len(self.cols), n_rows)).tocsr()
+        y = np.asarray(self.h.getSolution().row_dual, dtype=float)
+        y[nn:] = np.maximum(y[nn:], 0.0)
+        rhs = np.concatenate([self.g.rhs, np.asarray(self.cut_rhs)])
+        rc = self.g.cost[self.cols] - self._at @ y
+        return float(y @ rhs + np.minimum(rc * lo, rc * hi).sum()), rc
 
     def price(self) -> tuple[np.ndarray, float]:
         """Reduced costs of every link under the current row duals and the Lagrangian bound they give."""
@@ -365,7 +395,7 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
     # pruning tolerance: float noise, or the requested relative gap; nodes pruned only by the gap keep
     # their bound in gap_low, which then bounds the answer
     rel_gap = float(params.rel_gap)
-    eps_tol = 1e-9 * max(1.0, best_cost)
+    eps_tol = EPS_REL * max(1.0, best_cost)
     tol = max(eps_tol, rel_gap * best_cost)
     gap_low = math.inf
 
@@ -382,16 +412,17 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
     # links ruled out by the root reduced costs under the incumbent, by link id
     ruled_out = root_bound + np.maximum(root_rc, 0.0) > best_cost + 1e-9
 
+    h = lp.h
+    nc = 0
+    cur_lo = cur_hi = np.zeros(0)
+    fixed_off = np.zeros(0, dtype=bool)
+
     def setup(new_lp: _LinkLP) -> None:
         nonlocal lp, h, nc, cur_lo, cur_hi, fixed_off
         lp, h, nc = new_lp, new_lp.h, len(new_lp.cols)
         cur_lo, cur_hi = np.zeros(nc), np.ones(nc)
         fixed_off = ruled_out[lp.cols]
 
-    h = lp.h
-    nc = 0
-    cur_lo = cur_hi = np.zeros(0)
-    fixed_off = np.zeros(0, dtype=bool)
     setup(lp)
 
     def refix() -> None:
@@ -422,8 +453,13 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
             h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([float(val)]), np.array([float(val)]))
             h.run()
             stats["strong_lps"] = stats.get("strong_lps", 0.0) + 1
-            if h.getModelStatus() == MS.kOptimal:
-                z[val] = float(h.getInfo().objective_function_value)
+            status = h.getModelStatus()
+            if status == MS.kOptimal:
+                lo, hi = cur_lo.copy(), cur_hi.copy()
+                lo[c] = hi[c] = float(val)
+                z[val] = lp.lagrangian(lo, hi)[0]
+            elif status != MS.kInfeasible:
+                z[val] = value  # no verdict: the parent's bound
         h.changeColsBounds(1, np.array([c], dtype=np.int32), np.array([cur_lo[c]]), np.array([cur_hi[c]]))
         for val in (0, 1):
             learn(int(lp.cols[c]), val, float(x[c]), value, z[val])
@@ -459,14 +495,21 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
             cur_lo, cur_hi = lo, hi
         value = math.inf
         x = np.zeros(0)
+        node_rc = np.zeros(0)
         clean = False
         for _ in range(lp_params.max_lp_rounds):
             h.run()
-            if h.getModelStatus() != MS.kOptimal:
-                value = math.inf
+            status = h.getModelStatus()
+            if status != MS.kOptimal:
+                if status == MS.kInfeasible:
+                    value = math.inf
+                else:  # no verdict from the LP solver: the node's bound stays in the answer, unexplored
+                    value = math.inf
+                    gap_low = min(gap_low, node_bound)
+                    stats["lp_failures"] = stats.get("lp_failures", 0.0) + 1
                 break
             stats["lp_rounds"] += 1
-            value = float(h.getInfo().objective_function_value)
+            value, node_rc = lp.lagrangian(cur_lo, cur_hi)
             if value >= best_cost - tol:
                 break
             x = lp.x()
@@ -492,17 +535,35 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
         j = int(np.argmin(frac))
         if frac[j] > 0.5 - 1e-9:  # integral and one part: a tour
             tour = g.links_to_tour(lp.cols[x > 0.5])
-            if tour is not None:
-                cost = check(problem, tour).cost
-                if cost < best_cost:
-                    best_tour, best_cost = tour, cost
-                    eps_tol = 1e-9 * max(1.0, best_cost)
-                    tol = max(eps_tol, rel_gap * best_cost)
-                    refix()
+            if tour is None:
+                continue
+            # within its tolerances the LP solver may stop at a tour that is not the node's cheapest: the
+            # exact duals then leave room below it; the link whose reduced cost is most off gets branched on
+            free = (cur_lo == 0.0) & (cur_hi == 1.0)
+            off_by = np.where(free, np.where(x > 0.5, -node_rc, node_rc), np.inf)
+            k_off = int(np.argmin(off_by)) if len(off_by) else -1
+            link_off = int(lp.cols[k_off]) if k_off >= 0 else -1
+            cost = check(problem, tour).cost
+            if cost < best_cost:
+                best_tour, best_cost = tour, cost
+                eps_tol = EPS_REL * max(1.0, best_cost)
+                tol = max(eps_tol, rel_gap * best_cost)
+                refix()
+            if pruned(value):
+                continue
+            if link_off < 0 or not off_by[k_off] < 0.0:
+                gap_low = min(gap_low, value)  # nothing to branch on: the bound stays in the answer
+                stats["tolerance_unresolved"] = stats.get("tolerance_unresolved", 0.0) + 1
+                continue
+            stats["tolerance_branches"] = stats.get("tolerance_branches", 0.0) + 1
+            for side in (0, 1):
+                heapq.heappush(heap, (value, counter, depth + 1, np.append(fix_l, link_off),
+                                      np.append(fix_v, float(side)), value, -1, side, 0.0))
+                counter += 1
             continue
         if clean:
             # reduced-cost fixing for the subtree: the node's duals bound every tour below it
-            d = np.asarray(h.getSolution().col_dual)
+            d = node_rc
             slack = best_cost - value
             free = (cur_lo == 0.0) & (cur_hi == 1.0)
             off = np.flatnonzero(free & (d > slack + 1e-9))
@@ -575,7 +636,8 @@ def _branch_and_cut(lp: _LinkLP, problem: Problem, params: SolveParams, best_tou
         low = min([gap_low] + [nd[0] for nd in heap if nd[0] < best_cost - eps_tol])
         if low >= best_cost - eps_tol:
             return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
-        return CutLoopResult(best_tour, best_cost, low, False, "stopped at the requested relative gap", stats)
+        why = "stopped at the requested relative gap" if rel_gap > 0 else "LP tolerances left nodes unresolved"
+        return CutLoopResult(best_tour, best_cost, low, False, why, stats)
     open_bounds = [nd[0] for nd in heap] + ([dive[0]] if dive is not None else []) + [gap_low]
     bound = min(best_cost, max(root_bound, min(open_bounds)))
     return CutLoopResult(best_tour, best_cost, bound, False, message, stats)
@@ -656,7 +718,7 @@ def solve_links(
         if left is not None and left <= 0:
             break
         if left is not None:
-            h.setOptionValue("time_limit", max(left, 1e-3))
+            h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
         h.run()
         if h.getModelStatus() != MS.kOptimal:
             break
@@ -681,7 +743,7 @@ def solve_links(
     stats["lp_bound"] = bound
     stats["ub"] = best_cost
     stats["lp_seconds"] = time.perf_counter() - t_start
-    if best_tour is not None and bound >= best_cost - 1e-9 * max(1.0, best_cost):
+    if best_tour is not None and bound >= best_cost - EPS_REL * max(1.0, best_cost):
         return CutLoopResult(best_tour, best_cost, best_cost, True, "", stats)
     if best_tour is not None and bound >= best_cost * (1.0 - params.rel_gap):
         return CutLoopResult(best_tour, best_cost, bound, False, "stopped at the requested relative gap", stats)
@@ -765,7 +827,7 @@ def solve_links(
                 message = "time limit reached"
                 break
             if left is not None:
-                h.setOptionValue("time_limit", max(left, 1e-3))
+                h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
             if best_tour is not None:
                 xs = np.zeros(len(lp.cols))
                 xs[lp.pos[g.tour_links(best_tour)]] = 1.0

@@ -691,14 +691,15 @@ class Engine:
         N = self.n + self.m + 2
         if cand.ndim != 2 or cand.shape[0] != N:
             raise ValueError(f"candidates: expected {N} rows, got shape {cand.shape}")
-        nb = np.full(cand.shape, -1, dtype=np.int64)
-        nbd = np.full(cand.shape, np.inf)
+        shape = (int(cand.shape[0]), int(cand.shape[1]))
+        nb = np.full(shape, -1, dtype=np.int64)
+        nbd = np.full(shape, np.inf)
         for v in range(N):
             row = np.unique(cand[v][cand[v] >= 0])
-            d = np.sqrt(((self.X[row] - self.X[v]) ** 2).sum(axis=1))
-            order = np.lexsort((row, d))
+            dv = np.sqrt(((self.X[row] - self.X[v]) ** 2).sum(axis=1))
+            order = np.lexsort((row, dv))
             nb[v, : len(row)] = row[order]
-            nbd[v, : len(row)] = d[order]
+            nbd[v, : len(row)] = dv[order]
         self.nb, self.nbd = nb, nbd
 
     # --- state -------------------------------------------------------------

@@ -109,7 +109,7 @@ def solve_arc_model(
         if left is not None and left <= 0:
             break
         if left is not None:
-            h.setOptionValue("time_limit", max(left, 1e-3))
+            h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
         h.run()
         if h.getModelStatus() != MS.kOptimal:
             break
@@ -139,7 +139,7 @@ def solve_arc_model(
             message = "time limit reached"
             break
         if left is not None:
-            h.setOptionValue("time_limit", max(left, 1e-3))
+            h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
         if best_tour is not None:
             sol = highspy.HighsSolution()
             sol.col_value = model.tour_to_x(best_tour).tolist()
