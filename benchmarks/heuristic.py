@@ -3,11 +3,13 @@
 For each author size (100, 200, 300 pairs; `--limit` takes the first k instances) it prints and writes the
 mean, median and max gap of the heuristic tour to the published `best_cost` (solved to a 1e-4 relative gap,
 so a slightly negative gap is possible), the run times, and the ratio of the mean time to the study's mean
-Gurobi time; then the LP bound with subtour cuts for the tour (its time, its distance below the published
+Gurobi time and to arrange's own exact mean time (the `## Size N` sections of benchmarks/author_study.md);
+then the LP bound with subtour cuts for the tour (its time, its distance below the published
 optimum and the certified gap (cost - bound) / cost). For `--generated` sizes it makes uniform random
 single-type instances (seeded) and runs the whole `solve(..., method="heuristic")` call (tour + bound in
-one time budget), reporting cost, bound, gap, improvement over greedy and the time split. Results go to
-benchmarks/heuristic.md.
+one time budget), reporting cost, bound, gap, improvement over greedy and the time split. `--factors`
+reruns the author sizes with the default round schedule scaled (tour only): the gap-time trade-off.
+Results go to benchmarks/heuristic.md.
 
     .venv/bin/python benchmarks/heuristic.py --sizes 100 200 300 --limit 20 --generated 1000 2000
 """
@@ -16,12 +18,14 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import platform
+import re
 import statistics
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +41,7 @@ from arrange.solver.localsearch import HAVE_NUMBA
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data" / "author_jra"
 OUT = ROOT / "benchmarks" / "heuristic.md"
+EXACT = ROOT / "benchmarks" / "author_study.md"
 
 
 @dataclass(frozen=True)
@@ -75,6 +80,26 @@ def published(size: int) -> dict[int, tuple[float, float]]:
     path = DATA / "gurobi_results" / f"updated_experiment_n_{size}_results.csv"
     with path.open(newline="") as f:
         return {int(r["experiment_id"]): (float(r["best_cost"]), float(r["dt"])) for r in csv.DictReader(f)}
+
+
+def exact_means(path: Path = EXACT) -> dict[int, float]:
+    """Size -> arrange's exact mean solve time (s): the `| mean | ...` row of each `## Size N` section of the
+    author-study results (first number = arrange). Sizes without a section are left out."""
+    if not path.is_file():
+        return {}
+    out: dict[int, float] = {}
+    size: int | None = None
+    for line in path.read_text().splitlines():
+        m = re.match(r"## Size (\d+)\s*$", line)
+        if m:
+            size = int(m.group(1))
+            continue
+        if size is not None and line.startswith("| mean |"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if len(cells) > 1 and re.fullmatch(r"[0-9.]+", cells[1]):
+                out[size] = float(cells[1])
+            size = None
+    return out
 
 
 def run_one(p: Problem, name: str, seed: int, time_limit: float | None, params: HeuristicParams,
@@ -117,8 +142,9 @@ def generated(n: int, seed: int) -> Problem:
     return Problem(items, places, (0.0, 0.0), (0.0, 0.0), f"uniform_{n}_{seed}")
 
 
-def summary_author(size: int, rows: list[Row], g_mean: float) -> str:
-    """One table row; `g_mean` is the study's mean Gurobi time over the whole size (the issue's yardstick)."""
+def summary_author(size: int, rows: list[Row], g_mean: float, exact_mean: float) -> str:
+    """One table row; `g_mean` is the study's mean Gurobi time over the whole size (the issue's yardstick),
+    `exact_mean` arrange's exact mean time for the size (nan when unknown)."""
     gaps = [r.gap_pct for r in rows]
     ts = [r.seconds for r in rows]
     cpu = statistics.fmean(r.cpu_seconds for r in rows)
@@ -126,8 +152,22 @@ def summary_author(size: int, rows: list[Row], g_mean: float) -> str:
     return (
         f"| {size} | {len(rows)} | {statistics.fmean(gaps):.4f} | {statistics.median(gaps):.4f} | {max(gaps):.4f} "
         f"| {sum(g > 0.1 for g in gaps)} | {statistics.fmean(ts):.3f} | {statistics.median(ts):.3f} | {max(ts):.3f} "
-        f"| {cpu:.3f} | {g_mean:.3f} | {statistics.fmean(ts) / g_mean:.3f} | {cpu / g_mean:.3f} | {greedy:.1f} |"
+        f"| {cpu:.3f} | {g_mean:.3f} | {statistics.fmean(ts) / g_mean:.3f} | {cpu / g_mean:.3f} "
+        f"| {_fmt(exact_mean, 3)} | {_fmt(statistics.fmean(ts) / exact_mean, 3)} | {greedy:.1f} |"
     )
+
+
+def _fmt(x: float, digits: int) -> str:
+    return "n/a" if math.isnan(x) else f"{x:.{digits}f}"
+
+
+def summary_factor(size: int, factor: float, rounds: int, rows: list[tuple[float, float]], g_mean: float,
+                   exact_mean: float) -> str:
+    """One row of the fewer-rounds table: (gap %, seconds) per instance."""
+    gaps = [g for g, _ in rows]
+    t = statistics.fmean(s for _, s in rows)
+    return (f"| {size} | {factor:g} | {rounds} | {len(rows)} | {statistics.fmean(gaps):.4f} | {max(gaps):.4f} "
+            f"| {sum(g > 0.1 for g in gaps)} | {t:.3f} | {t / g_mean:.3f} | {_fmt(t / exact_mean, 3)} |")
 
 
 def summary_bound(size: int, rows: list[Row]) -> str:
@@ -153,6 +193,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--generated-time-limit", type=float, default=None,
                     help=f"time limit of the solve call per generated instance (default: the solver's, "
                          f"{DEFAULT_TIME_LIMIT:g} s)")
+    ap.add_argument("--factors", type=float, nargs="*", default=[],
+                    help="also run the author sizes with the default round schedule scaled by these factors")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=OUT, help="markdown table to write ('-' for none)")
     args = ap.parse_args(argv)
@@ -161,7 +203,9 @@ def main(argv: list[str] | None = None) -> int:
     # compile the kernels once, outside the timings
     heuristic_solution(generated(20, 0), params=HeuristicParams(rounds=10))
 
+    exact = exact_means()
     lines_author: list[str] = []
+    lines_factor: list[str] = []
     lines_bound: list[str] = []
     per_instance: list[str] = []
     for size in args.sizes:
@@ -178,12 +222,23 @@ def main(argv: list[str] | None = None) -> int:
                   f"({r.bound_below_pct:.4f}% below, {r.bound_seconds:.3f}s)", flush=True)
             if r.gap_pct < -1e-7:
                 per_instance.append(f"- {r.name}: heuristic {r.cost:.9f} < published {best:.9f}")
-        line = summary_author(size, rows, statistics.fmean(dt for _, dt in ref.values()))
+        g_mean = statistics.fmean(dt for _, dt in ref.values())
+        line = summary_author(size, rows, g_mean, exact.get(size, float("nan")))
         print(line, flush=True)
         lines_author.append(line)
         line = summary_bound(size, rows)
         print(line, flush=True)
         lines_bound.append(line)
+        for f in args.factors:
+            fp = replace(params, rounds_scale=params.rounds_scale * f, min_rounds=max(1, round(params.min_rounds * f)))
+            frows = []
+            for e in exps:
+                best, _ = ref[e - 1000]
+                sol = heuristic_solution(probs[e], seed=args.seed, time_limit=args.time_limit, params=fp)
+                frows.append((100.0 * (check(probs[e], sol.tour).cost / best - 1.0), sol.seconds))
+            line = summary_factor(size, f, fp.round_count(size), frows, g_mean, exact.get(size, float("nan")))
+            print(line, flush=True)
+            lines_factor.append(line)
 
     lines_gen: list[str] = []
     for n in args.generated:
@@ -219,11 +274,13 @@ def main(argv: list[str] | None = None) -> int:
                 "1e-4 relative gap, so a negative gap means a cheaper tour than published. `>0.1%` counts",
                 "instances above 0.1 %. Gurobi = the study's mean run time over all 100 instances of the size",
                 "(22-core laptop); time ratio = heuristic mean wall time / Gurobi mean; CPU ratio the same with",
-                "the heuristic's CPU time (less sensitive to other load on the machine).",
+                "the heuristic's CPU time (less sensitive to other load on the machine). Exact mean s = arrange's",
+                "own exact solver (`method=\"mip\"`, proven optimal) on this machine, read from the `## Size N`",
+                "sections of benchmarks/author_study.md; exact ratio = heuristic mean wall time / that mean.",
                 "",
                 "| pairs | instances | mean gap % | median gap % | max gap % | >0.1% | mean s | median s | max s "
-                "| mean CPU s | Gurobi mean s | time ratio | CPU ratio | greedy gap % |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+                "| mean CPU s | Gurobi mean s | time ratio | CPU ratio | exact mean s | exact ratio | greedy gap % |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
                 *lines_author,
                 "",
                 "LP bound with subtour cuts for each heuristic tour (`bound.lp_bound`, run to the end):",
@@ -237,6 +294,17 @@ def main(argv: list[str] | None = None) -> int:
                 *lines_bound,
                 "",
             ]
+            if lines_factor:
+                doc += [
+                    "Fewer rounds: the same tours with the default round schedule scaled by `factor` (rounds =",
+                    "ILS rounds at that size); tour only, no bound. time / exact ratio as above.",
+                    "",
+                    "| pairs | factor | rounds | instances | mean gap % | max gap % | >0.1% | mean s | time ratio "
+                    "| exact ratio |",
+                    "|---|---|---|---|---|---|---|---|---|---|",
+                    *lines_factor,
+                    "",
+                ]
             if per_instance:
                 doc += ["Tours cheaper than published:", "", *per_instance, ""]
         if lines_gen:

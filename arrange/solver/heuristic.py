@@ -28,7 +28,7 @@ from arrange.problem import Problem
 from arrange.solver.bound import BoundParams, LPBound, lp_bound
 from arrange.solver.check import check
 from arrange.solver.greedy import greedy_tour
-from arrange.solver.localsearch import Engine
+from arrange.solver.localsearch import Engine, _jit
 from arrange.solver.types import Move, Solution, SolverError, Tour
 
 DEFAULT_TIME_LIMIT = 50.0  # seconds for tour + bound when the caller gives none (binds from about 1,500 pairs)
@@ -123,24 +123,42 @@ def _polish(eng: Engine, params: HeuristicParams, reassign: bool) -> None:
         eng.descend(params.or_len)
 
 
+@_jit
+def _greedy_single(d_start: np.ndarray, dip: np.ndarray, items: np.ndarray, places: np.ndarray) -> None:
+    """Greedy's rule on the distance arrays (one type, one section): the nearest unmoved item from where
+    the arm is, then its nearest free placeholder; ties go to the lowest index, as `np.argmin` breaks them."""
+    n, m = dip.shape
+    moved = np.zeros(n, dtype=np.bool_)
+    used = np.zeros(m, dtype=np.bool_)
+    p = -1
+    for k in range(n):
+        best, bi = np.inf, 0
+        for i in range(n):
+            if not moved[i]:
+                d = d_start[i] if p < 0 else dip[i, p]
+                if d < best:
+                    best, bi = d, i
+        best, bp = np.inf, 0
+        for q in range(m):
+            if not used[q] and dip[bi, q] < best:
+                best, bp = dip[bi, q], q
+        moved[bi] = True
+        used[bp] = True
+        items[k], places[k] = bi, bp
+        p = bp
+
+
 def start_tour(problem: Problem) -> Tour:
-    """The greedy tour (`greedy_tour`'s rule); for one type and one section as a few array operations per
-    move on the precomputed distances (about six times faster at 100 pairs, the same rule and ties)."""
+    """The greedy tour (`greedy_tour`'s rule); for one type and one section as one compiled loop over the
+    precomputed distances (the same rule and ties, a small fraction of greedy's time)."""
     if not (problem.is_single_type and len(problem.sections) == 1):
         return greedy_tour(problem)
-    dip = np.asarray(problem.d_item_place)
-    free = dip.copy()  # item -> placeholder distances, used placeholders at inf
-    pen = np.zeros(problem.n_items)  # inf at moved items
-    row = np.asarray(problem.d_start_item, dtype=float)
-    moves: list[Move] = []
-    for _ in range(problem.n_items):
-        i = int(np.argmin(row + pen))
-        p = int(np.argmin(free[i]))
-        moves.append(Move(i, p))
-        pen[i] = np.inf
-        free[:, p] = np.inf
-        row = dip[:, p]
-    return tuple(moves)
+    n = problem.n_items
+    items = np.zeros(n, dtype=np.int64)
+    places = np.zeros(n, dtype=np.int64)
+    _greedy_single(np.ascontiguousarray(problem.d_start_item, dtype=float),
+                   np.ascontiguousarray(problem.d_item_place, dtype=float), items, places)
+    return tuple(Move(i, p) for i, p in zip(items.tolist(), places.tolist(), strict=True))
 
 
 def heuristic_tour(
