@@ -64,8 +64,20 @@ def test_feasible_and_not_worse_than_greedy_on_random_variants(k: int) -> None:
 
 @pytest.mark.parametrize("n", [1, 2, 7, 50])
 def test_fast_start_is_the_greedy_tour(n: int) -> None:
-    """The array-based start for one type and one section follows greedy's rule: the same tour."""
+    """The compiled start for one type and one section follows greedy's rule: the same tour."""
     p = random_problem(np.random.default_rng(300 + n), n, 1, 0, 1)
+    assert start_tour(p) == greedy_tour(p)
+
+
+@pytest.mark.parametrize("k", range(8))
+def test_fast_start_breaks_ties_like_greedy(k: int) -> None:
+    """On a coarse grid (many equal distances) and with spare placeholders the compiled start picks greedy's tour."""
+    rng = np.random.default_rng(400 + k)
+    n = int(rng.integers(1, 25))
+    spare = int(rng.integers(0, 3))
+    xy = rng.integers(0, 3, (2 * n + spare, 2)).astype(float)
+    p = Problem(tuple(Item(tuple(v)) for v in xy[:n]), tuple(Placeholder(tuple(v)) for v in xy[n:]), (0.0, 0.0),
+                (1.0, 1.0))
     assert start_tour(p) == greedy_tour(p)
 
 
