@@ -296,8 +296,8 @@ def main(argv: list[str] | None = None) -> int:
             ]
             if lines_factor:
                 doc += [
-                    "Fewer rounds: the same tours with the default round schedule scaled by `factor` (rounds =",
-                    "ILS rounds at that size); tour only, no bound. time / exact ratio as above.",
+                    "Fewer rounds: the heuristic tour alone (no bound) with the default round schedule scaled by",
+                    "`factor` (rounds = ILS rounds at that size), all else default; time and exact ratio as above.",
                     "",
                     "| pairs | factor | rounds | instances | mean gap % | max gap % | >0.1% | mean s | time ratio "
                     "| exact ratio |",
