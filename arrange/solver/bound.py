@@ -14,8 +14,8 @@ it is computed exactly only for the links whose optimistic reduced cost c - pi_u
 negative; cut memberships are one bool row per cut with positive dual.
 
 Other problems (types, spares, sections) use the directed arc model of `model.py`: its LP relaxation
-over all arcs with subtour cuts (components, then min cuts), root only, no branching; the LP value of the
-last optimal solve is the bound (every arc is a column, so no pricing is needed).
+over all arcs with subtour cuts (components, then min cuts), root only, no branching; the bound is
+recomputed from the duals of the last optimal solve (every arc is a column, so no pricing is needed).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from arrange.solver.check import check
 from arrange.solver.flows import source_min_cuts
 from arrange.solver.greedy import greedy_tour
 from arrange.solver.links import LinkGraph, applies
-from arrange.solver.mip import new_highs
+from arrange.solver.mip import dual_bound, new_highs
 from arrange.solver.model import ArcModel, make_rows, simple_bound
 from arrange.solver.types import Tour
 
@@ -368,7 +368,7 @@ def _arc_bound(problem: Problem, tour: Tour | None, deadline: float | None, para
             message = f"LP stopped: {h.modelStatusToString(status)}"
             break
         rounds += 1
-        bound = max(bound, float(h.getInfo().objective_function_value))
+        bound = max(bound, dual_bound(h))  # from the duals: the reported objective carries the LP tolerances
         sets = model.separate_fractional(np.asarray(h.getSolution().col_value), max_cuts=params.max_cuts)
         if not sets:
             complete = True

@@ -53,6 +53,31 @@ def new_highs() -> highspy.Highs:
     return h
 
 
+def dual_bound(h: highspy.Highs) -> float:
+    """A lower bound on the optimum of the minimisation LP in `h`, from its current row duals alone (reduced
+    costs recomputed, each column at its cheaper bound, duals of the wrong sign for their row clipped to 0):
+    valid for any duals, so unlike the reported objective it does not inherit the solver's tolerances."""
+    lp = h.getLp()
+    a = lp.a_matrix_
+    if a.format_ != highspy.MatrixFormat.kColwise:
+        raise ValueError("dual_bound: expected a column-wise constraint matrix")
+    y = np.asarray(h.getSolution().row_dual, dtype=float)
+    lo_r, hi_r = np.asarray(lp.row_lower_, dtype=float), np.asarray(lp.row_upper_, dtype=float)
+    y = np.where((y > 0) & ~np.isfinite(lo_r), 0.0, y)
+    y = np.where((y < 0) & ~np.isfinite(hi_r), 0.0, y)
+    value = float(np.where(y > 0, y * np.where(np.isfinite(lo_r), lo_r, 0.0),
+                           y * np.where(np.isfinite(hi_r), hi_r, 0.0)).sum())
+    start = np.asarray(a.start_, dtype=np.int64)
+    index = np.asarray(a.index_, dtype=np.int64)
+    coef = np.asarray(a.value_, dtype=float)
+    col_of = np.repeat(np.arange(lp.num_col_), np.diff(start))
+    rc = np.asarray(lp.col_cost_, dtype=float) - np.bincount(col_of, weights=coef * y[index], minlength=lp.num_col_)
+    lo_c, hi_c = np.asarray(lp.col_lower_, dtype=float), np.asarray(lp.col_upper_, dtype=float)
+    at = np.where(rc > 0, lo_c, np.where(rc < 0, hi_c, 0.0))
+    if not np.all(np.isfinite(at[rc != 0])):
+        return -math.inf  # a column with an infinite bound on its cheaper side: no finite bound from these duals
+    return value + float((rc * np.where(rc != 0, at, 0.0)).sum()) + float(lp.offset_)
+
 def _options(h: highspy.Highs, params: SolveParams) -> None:
     h.setOptionValue("output_flag", bool(params.verbose))
     h.setOptionValue("threads", int(params.threads))
