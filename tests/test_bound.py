@@ -18,8 +18,12 @@ from arrange.solver.greedy import greedy_tour
 from arrange.solver.heuristic import heuristic_tour
 from arrange.solver.links import LinkGraph
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="shared data folder not present")
+
+@pytest.fixture(scope="module", autouse=True)
+def _compiled() -> None:
+    """Compile the local-search and min-cut kernels once (a fresh checkout compiles them on first use, which
+    would otherwise eat into the time limits tested here)."""
+    solve(uniform(30, 1), SolveParams(method="heuristic"))
 
 
 def uniform(n: int, seed: int) -> Problem:
@@ -38,18 +42,17 @@ def typed(rng: np.random.Generator, n: int, types: int, spare: int, sections: in
     return Problem.create(items, places, tuple(rng.uniform(-1, 1, 2)), tuple(rng.uniform(-1, 1, 2)))
 
 
-def author(size: int) -> tuple[dict[int, Problem], dict[int, float]]:
-    probs = load_author_all(DATA / "author_jra" / f"experimental_n_{size}_data.csv")
-    path = DATA / "author_jra" / "gurobi_results" / f"updated_experiment_n_{size}_results.csv"
+def author(data: Path, size: int) -> tuple[dict[int, Problem], dict[int, float]]:
+    probs = load_author_all(data / "author_jra" / f"experimental_n_{size}_data.csv")
+    path = data / "author_jra" / "gurobi_results" / f"updated_experiment_n_{size}_results.csv"
     with path.open() as f:
         best = {int(r["experiment_id"]) + 1000: float(r["best_cost"]) for r in csv.DictReader(f)}
     return probs, best
 
 
-@needs_data
-def test_link_bound_below_proven_optimum_and_close() -> None:
+def test_link_bound_below_proven_optimum_and_close(data_dir: Path) -> None:
     """On 100-pair author instances the LP bound is at most the proven optimum and within 0.5 % of it."""
-    probs, _ = author(100)
+    probs, _ = author(data_dir, 100)
     for e in sorted(probs)[:2]:
         p = probs[e]
         opt = solve(p, SolveParams(method="mip"))
@@ -60,10 +63,9 @@ def test_link_bound_below_proven_optimum_and_close() -> None:
         assert lb.bound >= opt.cost * (1 - 0.005)
 
 
-@needs_data
-def test_early_stop_still_gives_a_valid_bound() -> None:
+def test_early_stop_still_gives_a_valid_bound(data_dir: Path) -> None:
     """Stopped after a few LP rounds, the Lagrangian bound of the last duals is still below the optimum."""
-    probs, best = author(100)
+    probs, best = author(data_dir, 100)
     e = sorted(probs)[3]
     lb = lp_bound(probs[e], None, params=BoundParams(max_rounds=3))
     assert not lb.complete and lb.rounds == 3
@@ -86,10 +88,10 @@ def test_arc_bound_below_brute_force_on_typed_spare_sectioned() -> None:
         assert lb.bound <= best + 1e-9
 
 
-@needs_data
-def test_arc_bound_below_reference_optima() -> None:
+def test_arc_bound_below_reference_optima(data_dir: Path) -> None:
     """On chess and time-frame reference sets the arc-model bound is at most the published exact optimum."""
-    files = sorted((DATA / "typed" / "chess").glob("*.json"))[:2] + sorted((DATA / "timeframe46").glob("*.json"))[:3]
+    files = (sorted((data_dir / "typed" / "chess").glob("*.json"))[:2]
+             + sorted((data_dir / "timeframe46").glob("*.json"))[:3])
     for f in files:
         p = load(f)
         ref = p.extras["reference"]["optimal_cost"]

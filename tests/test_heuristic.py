@@ -172,6 +172,7 @@ def test_time_limit_caps_a_long_run() -> None:
     """A huge round budget with a short time cap returns promptly with a feasible tour."""
     rng = np.random.default_rng(9)
     p = random_problem(rng, 200, 1, 0, 1)
+    heuristic_tour(random_problem(rng, 20, 1, 0, 1))  # compiles the kernels in a fresh checkout, outside the cap
     sol = heuristic_solution(p, seed=1, time_limit=0.3, params=HeuristicParams(rounds=10**9, chunk=64))
     assert sol.seconds < 3.0
     assert check(p, sol.tour).feasible

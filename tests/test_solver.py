@@ -146,7 +146,8 @@ def test_greedy_reproduces_recorded_costs(data_dir: Path):
 
 def test_time_limit_returns_feasible_with_gap(data_dir: Path):
     """A solve stopped by its time limit says feasible and returns its incumbent with a positive gap."""
-    p = load_author_all(data_dir / "author_jra" / "experimental_n_200_data.csv")[1001]
+    p = load_author_all(data_dir / "author_jra" / "experimental_n_300_data.csv")[1002]  # about 10 s to prove
+    solve(load_author_all(data_dir / "author_jra" / "experimental_n_32_ic_data.csv")[1000])  # compiled kernels
     sol = solve(p, SolveParams(time_limit=1.0))
     assert sol.status == "feasible"
     assert check(p, sol.tour).feasible
