@@ -34,7 +34,7 @@ from arrange.solver.check import check
 from arrange.solver.flows import source_min_cuts
 from arrange.solver.greedy import greedy_tour
 from arrange.solver.links import LinkGraph, applies
-from arrange.solver.mip import dual_bound, new_highs
+from arrange.solver.mip import dual_bound, new_highs, time_left
 from arrange.solver.model import ArcModel, make_rows, simple_bound
 from arrange.solver.types import Tour
 
@@ -274,12 +274,9 @@ def _link_bound(problem: Problem, tour: Tour | None, deadline: float | None, par
     t_price = 5e-8 * g.n_links  # a pricing's duration (first a guess): stop the cut loop in time for one more
 
     for _ in range(params.max_rounds):
-        rest = None if deadline is None else deadline - time.perf_counter()
-        if rest is not None and rest <= t_price:
+        if not time_left(h, deadline, reserve=t_price):
             message = "stopped at the time limit"
             break
-        if rest is not None:  # HiGHS counts its time limit over all runs of one instance
-            h.setOptionValue("time_limit", h.getRunTime() + max(rest - t_price, 1e-3))
         h.run()
         if h.getModelStatus() != MS.kOptimal:
             message = f"LP stopped: {h.modelStatusToString(h.getModelStatus())}"
@@ -353,12 +350,9 @@ def _arc_bound(problem: Problem, tour: Tour | None, deadline: float | None, para
     complete = False
     message = ""
     for _ in range(params.max_rounds):
-        rest = None if deadline is None else deadline - time.perf_counter()
-        if rest is not None and rest <= 0:
+        if not time_left(h, deadline):
             message = "stopped at the time limit"
             break
-        if rest is not None:
-            h.setOptionValue("time_limit", h.getRunTime() + max(rest, 1e-3))  # counted over all runs
         h.run()
         status = h.getModelStatus()
         if status == MS.kInfeasible:  # not expected for a problem with a tour: keep the rounds' bound

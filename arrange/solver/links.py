@@ -34,7 +34,7 @@ from arrange.problem import Problem
 from arrange.solver.check import check
 from arrange.solver.flows import components, source_min_cuts
 from arrange.solver.greedy import greedy_tour
-from arrange.solver.mip import CutLoopResult, new_highs
+from arrange.solver.mip import CutLoopResult, new_highs, time_left
 from arrange.solver.types import Move, SolveParams, Tour
 
 MS = highspy.HighsModelStatus
@@ -698,9 +698,6 @@ def solve_links(
     h = lp.h
     bound = -math.inf
 
-    def remaining() -> float | None:
-        return None if deadline is None else deadline - time.perf_counter()
-
     def offer(tour: Tour | None) -> None:
         nonlocal best_tour, best_cost
         if tour is None:
@@ -714,11 +711,8 @@ def solve_links(
     value = -math.inf
     lp_done = False
     for _ in range(lp_params.max_lp_rounds):
-        left = remaining()
-        if left is not None and left <= 0:
+        if not time_left(h, deadline):
             break
-        if left is not None:
-            h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
         h.run()
         if h.getModelStatus() != MS.kOptimal:
             break
@@ -822,12 +816,9 @@ def solve_links(
     proven = False
     try:
         for _ in range(lp_params.max_mip_rounds):
-            left = remaining()
-            if left is not None and left <= 0:
+            if not time_left(h, deadline):
                 message = "time limit reached"
                 break
-            if left is not None:
-                h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
             if best_tour is not None:
                 xs = np.zeros(len(lp.cols))
                 xs[lp.pos[g.tour_links(best_tour)]] = 1.0

@@ -53,6 +53,19 @@ def new_highs() -> highspy.Highs:
     return h
 
 
+def time_left(h: highspy.Highs, deadline: float | None, reserve: float = 0.0) -> bool:
+    """Give `h` the wall time left before `deadline` (a `time.perf_counter()` value) less `reserve`;
+    False when none is left. HiGHS counts its time limit over all runs of one instance, so the limit set
+    is its run time so far plus what is left."""
+    if deadline is None:
+        return True
+    left = deadline - time.perf_counter() - reserve
+    if left <= 0:
+        return False
+    h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))
+    return True
+
+
 def dual_bound(h: highspy.Highs) -> float:
     """A lower bound on the optimum of the minimisation LP in `h`, from its current row duals alone (reduced
     costs recomputed, each column at its cheaper bound, duals of the wrong sign for their row clipped to 0):
@@ -118,9 +131,6 @@ def solve_arc_model(
     bound = simple_bound(problem)
     stats = {"arcs": float(na), "cuts": 0.0, "lp_rounds": 0.0, "mip_solves": 0.0, "mip_nodes": 0.0}
 
-    def remaining() -> float | None:
-        return None if deadline is None else deadline - time.perf_counter()
-
     def add_cuts(sets: list[np.ndarray]) -> None:
         rows = make_rows([model.cut_row(s) for s in sets])
         rows = Rows(rows.lower, np.full(rows.count, inf), rows.starts, rows.index, rows.value)
@@ -130,11 +140,8 @@ def solve_arc_model(
     # LP rounds: tighten the relaxation before branching
     lp_value = -math.inf
     for _ in range(max_lp_rounds):
-        left = remaining()
-        if left is not None and left <= 0:
+        if not time_left(h, deadline):
             break
-        if left is not None:
-            h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
         h.run()
         if h.getModelStatus() != MS.kOptimal:
             break
@@ -159,12 +166,9 @@ def solve_arc_model(
     message = ""
     proven = False
     for _ in range(max_mip_rounds):
-        left = remaining()
-        if left is not None and left <= 0:
+        if not time_left(h, deadline):
             message = "time limit reached"
             break
-        if left is not None:
-            h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))  # counted over all runs
         if best_tour is not None:
             sol = highspy.HighsSolution()
             sol.col_value = model.tour_to_x(best_tour).tolist()
