@@ -27,9 +27,11 @@ else:
     INFINITY = math.inf
 
 
-def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, sides, values, covered, res, parent,  # type: ignore[no-untyped-def]
-                 queue) -> int:
-    """Fill sides/values with the min cuts src -> t below `limit` (Edmonds-Karp per sink); their count."""
+def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, smallest, cover, sides, values, covered, res,  # type: ignore[no-untyped-def]
+                 parent, queue) -> int:
+    """Fill sides/values with the min cuts src -> t below `limit` (Edmonds-Karp per sink); their count. A sink
+    side is what the source cannot reach in the residual graph, or with `smallest` what reaches t there; with
+    `cover`, the nodes of a side found are not tried as sinks again."""
     count = 0
     for t in range(n):
         if covered[t]:
@@ -68,12 +70,31 @@ def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, sides, values,
                 b = head[rev[k]]
             flow += push
         if flow < limit:
-            for a in range(n):
-                sides[count, a] = parent[a] == -1
+            if smallest:
+                for a in range(n):
+                    sides[count, a] = False
+                sides[count, t] = True
+                queue[0] = t
+                qh = 0
+                qt = 1
+                while qh < qt:
+                    b = queue[qh]
+                    qh += 1
+                    for k in range(indptr[b], indptr[b + 1]):
+                        a = head[k]
+                        # the arc a -> b is the reverse of b -> a
+                        if not sides[count, a] and res[rev[k]] > 1e-12:
+                            sides[count, a] = True
+                            queue[qt] = a
+                            qt += 1
+            else:
+                for a in range(n):
+                    sides[count, a] = parent[a] == -1
             values[count] = flow
-            for a in range(n):
-                if sides[count, a]:
-                    covered[a] = True
+            if cover:
+                for a in range(n):
+                    if sides[count, a]:
+                        covered[a] = True
             count += 1
             if count >= max_cuts:
                 break
@@ -81,17 +102,21 @@ def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, sides, values,
 
 
 def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: int, limit: float,
-                    max_cuts: int) -> tuple[np.ndarray, np.ndarray]:
-    """Sink sides (bool rows over nodes) of min cuts src -> t below `limit`, and their values.
+                    max_cuts: int, directed: bool = False, skip: np.ndarray | None = None,
+                    smallest: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Sink sides (bool rows over nodes) of min cuts src -> t below `limit`, and their values: links u-v of
+    capacity w, or arcs u -> v when `directed` (a cut's value is then what enters its sink side).
 
-    Nodes already on the sink side of a cut found are not tried again as sinks.
+    The nodes marked in `skip` are not tried as sinks. A sink side is the largest one (what the source cannot
+    reach), and nodes already on the sink side of a cut found are not tried again; with `smallest`, every sink
+    is tried and its side is the smallest one (what reaches the sink in the residual graph).
     """
     if not (len(u) == len(v) == len(w)):
         raise ValueError("source_min_cuts: u, v and w must have the same length")
     keep = u != v
     a = np.concatenate([u[keep], v[keep]]).astype(np.int64)
     b = np.concatenate([v[keep], u[keep]]).astype(np.int64)
-    c = np.concatenate([w[keep], w[keep]]).astype(float)
+    c = np.concatenate([w[keep], np.zeros(int(keep.sum())) if directed else w[keep]]).astype(float)
     key = a * n + b
     uniq, inv = np.unique(key, return_inverse=True)
     cap = np.bincount(inv, weights=c, minlength=len(uniq))
@@ -101,11 +126,11 @@ def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: in
     indptr = np.searchsorted(tail, np.arange(n + 1)).astype(np.int64)
     sides = np.zeros((max_cuts, n), dtype=np.bool_)
     values = np.zeros(max_cuts)
-    covered = np.zeros(n, dtype=np.bool_)
+    covered = np.zeros(n, dtype=np.bool_) if skip is None else np.array(skip, dtype=np.bool_)
     covered[src] = True
     count = _cuts_kernel(n, indptr, head.astype(np.int64), rev.astype(np.int64), cap, int(src), float(limit),
-                         int(max_cuts), sides, values, covered, np.empty(len(cap)), np.empty(n, dtype=np.int64),
-                         np.empty(n, dtype=np.int64))
+                         int(max_cuts), bool(smallest), not smallest, sides, values, covered, np.empty(len(cap)),
+                         np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
     return sides[:count], values[:count]
 
 
