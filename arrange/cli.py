@@ -60,7 +60,7 @@ _gap = _checked(float, lambda v: 0 <= v < 1, "a relative gap 0 <= gap < 1 (e.g. 
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from arrange.solver.types import METHODS
+    from arrange.solver.params import METHODS
 
     parser = _Parser(prog="arrange", description="Tabletop-arm arrangement with an exact assignment-routing solver.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -174,12 +174,13 @@ def _progress_printer() -> Callable[[Progress], None]:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from arrange.problem import ProblemError
-    from arrange.solver import SolveControl, SolveParams, SolverError, solve
+    from arrange.solver import PulpParams, ShakingParams, SolveControl, SolveParams, SolverError, solve
 
     try:
         problem = _read_problem(args)
-        params = SolveParams(method=args.method, solver=args.solver, time_limit=args.time_limit, rel_gap=args.gap,
-                             seed=args.seed, threads=args.threads, max_orders=args.max_orders, prune=args.prune)
+        params = SolveParams(method=args.method, time_limit=args.time_limit, rel_gap=args.gap, seed=args.seed,
+                             threads=args.threads, shaking=ShakingParams(args.max_orders, args.prune),
+                             pulp=PulpParams(args.solver))
     except (ProblemError, ValueError) as e:
         print(f"arrange solve: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -32,7 +32,7 @@ from pathlib import Path
 
 from arrange.datasets import author_csv, published
 from arrange.problem import load_author_all, write_text_atomic
-from arrange.solver import SolveParams, check, solve
+from arrange.solver import ArcStats, LinkStats, Solution, SolveParams, check, heuristic_tour, solve
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "author_study.md"
@@ -127,6 +127,12 @@ def reference_or_none(size: str, no_gurobi: bool, time_limit: float | None) -> R
     return Reference(time_limit)
 
 
+def branch_nodes(sol: Solution) -> int:
+    """Nodes of the exact method's branch and cut (0 when the root settled it)."""
+    st = sol.stats
+    return st.branch.nodes if isinstance(st, LinkStats | ArcStats) and st.branch is not None else 0
+
+
 def run(size: str, limit: int | None, time_limit: float | None, ref: Reference | None = None) -> list[Row]:
     """Solve the first `limit` instances of one size and print one line per instance.
 
@@ -138,8 +144,6 @@ def run(size: str, limit: int | None, time_limit: float | None, ref: Reference |
     keys = sorted(probs)[:limit] if limit else sorted(probs)
     # one tiny solve first, so that one-time compilation is not charged to the first instance
     solve(probs[keys[0]], SolveParams(method="greedy"))
-    from arrange.solver.heuristic import heuristic_tour
-
     heuristic_tour(probs[keys[0]])
     if ref is not None:
         ref.solve(probs[keys[0]])  # likewise Gurobi's first model
@@ -153,7 +157,7 @@ def run(size: str, limit: int | None, time_limit: float | None, ref: Reference |
         side = ref.solve(p) if ref is not None else None
         pc, pt = pub[k]
         row = Row(k, sol.status, verdict.cost, sol.bound, sol.seconds, pc, pt,
-                  sol.stats.get("bb_nodes", sol.stats.get("mip_nodes", 0.0)), side)
+                  branch_nodes(sol), side)
         rows.append(row)
         line = (f"{k}  {row.status:8s} cost {row.cost:.9f}  published {pc:.9f}  diff {row.cost - pc:+.2e}  "
                 f"{row.seconds:7.3f} s (published {pt:7.3f} s)  nodes {row.nodes:.0f}")

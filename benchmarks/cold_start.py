@@ -24,8 +24,7 @@ from pathlib import Path
 
 from arrange import datasets
 from arrange.problem import Problem, load, load_author_csv
-from arrange.solver import SolveParams, solve
-from arrange.solver.localsearch import COMPILED
+from arrange.solver import SolveParams, kernels_compiled, solve
 
 HERE = Path(__file__).resolve().parent
 TARGET = 0.35  # seconds above `python -c "import numpy"` allowed for every `arrange solve` row
@@ -120,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         f"Written by `benchmarks/cold_start.py --runs {args.runs}` on "
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
         f"{platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; solver kernels compiled "
-        f"ahead of time: {'yes' if COMPILED else 'no (plain Python)'}. Load average at the end: "
+        f"ahead of time: {'yes' if kernels_compiled() else 'no (plain Python)'}. Load average at the end: "
         f"{' '.join(f'{x:.1f}' for x in os.getloadavg())} (the machine is shared).",
         "",
         f"Median wall time of {args.runs} fresh processes per command, run in turn; *above numpy* = the median minus "

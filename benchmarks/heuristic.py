@@ -31,12 +31,18 @@ import numpy as np
 
 from arrange.datasets import author_csv, published
 from arrange.problem import Item, Placeholder, Problem, load_author_all, write_text_atomic
-from arrange.solver import SolveParams, solve
-from arrange.solver.bound import lp_bound
-from arrange.solver.check import check
-from arrange.solver.greedy import greedy_tour
-from arrange.solver.heuristic import DEFAULT_TIME_LIMIT, HeuristicParams, heuristic_solution
-from arrange.solver.localsearch import COMPILED
+from arrange.solver import (
+    HEURISTIC_TIME_LIMIT,
+    HeuristicParams,
+    HeuristicStats,
+    SolveParams,
+    Tour,
+    check,
+    heuristic_tour,
+    kernels_compiled,
+    lp_bound,
+    solve,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "heuristic.md"
@@ -97,20 +103,27 @@ def exact_means(path: Path = EXACT) -> dict[int, float]:
 def run_one(p: Problem, name: str, seed: int, time_limit: float | None, params: HeuristicParams,
             reference: float, gurobi_s: float) -> Row:
     c0 = time.process_time()
-    sol = heuristic_solution(p, seed=seed, time_limit=time_limit, params=params)
+    tour, seconds = timed_tour(p, seed, time_limit, params)
     cpu = time.process_time() - c0
-    res = check(p, sol.tour)
+    res = check(p, tour)
     if not res.feasible:
         raise SystemExit(f"{name}: infeasible heuristic tour: {res.errors}")
-    greedy = check(p, greedy_tour(p)).cost
-    lb = lp_bound(p, sol.tour)
+    greedy = solve(p, SolveParams(method="greedy")).cost
+    lb = lp_bound(p, tour)
     if lb.bound > res.cost * (1 + 1e-9) or (reference == reference and lb.bound > reference * (1 + 1e-9)):
         raise SystemExit(f"{name}: bound {lb.bound!r} above a tour cost")
-    return Row(name, p.n_items, res.cost, greedy, reference, sol.seconds, cpu, gurobi_s, lb.bound, lb.seconds,
+    return Row(name, p.n_items, res.cost, greedy, reference, seconds, cpu, gurobi_s, lb.bound, lb.seconds,
                lb.complete)
 
 
-def run_generated(p: Problem, seed: int, time_limit: float | None) -> tuple[Row, dict[str, float]]:
+def timed_tour(p: Problem, seed: int, time_limit: float | None, params: HeuristicParams) -> tuple[Tour, float]:
+    """The local search's tour alone (no bound) and its wall time."""
+    t0 = time.perf_counter()
+    tour = heuristic_tour(p, seed=seed, time_limit=time_limit, params=params)
+    return tour, time.perf_counter() - t0
+
+
+def run_generated(p: Problem, seed: int, time_limit: float | None) -> tuple[Row, HeuristicStats]:
     """The whole `solve(method="heuristic")` call: tour and bound within one time budget."""
     c0 = time.process_time()
     sol = solve(p, SolveParams(method="heuristic", time_limit=time_limit, seed=seed))
@@ -118,10 +131,11 @@ def run_generated(p: Problem, seed: int, time_limit: float | None) -> tuple[Row,
     res = check(p, sol.tour)
     if not res.feasible or sol.status not in ("feasible", "optimal"):
         raise SystemExit(f"{p.name}: {sol.status}: {res.errors} {sol.message}")
-    greedy = check(p, greedy_tour(p)).cost
+    greedy = solve(p, SolveParams(method="greedy")).cost
     st = sol.stats
+    assert isinstance(st, HeuristicStats)
     row = Row(p.name, p.n_items, res.cost, greedy, float("nan"), sol.seconds, cpu, float("nan"), sol.bound,
-              st["bound_seconds"], bool(st["bound_complete"]))
+              st.bound.seconds, st.bound.complete)
     return row, st
 
 
@@ -184,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--time-limit", type=float, default=None, help="wall-time cap per author instance (s)")
     ap.add_argument("--generated-time-limit", type=float, default=None,
                     help=f"time limit of the solve call per generated instance (default: the solver's, "
-                         f"{DEFAULT_TIME_LIMIT:g} s)")
+                         f"{HEURISTIC_TIME_LIMIT:g} s)")
     ap.add_argument("--factors", type=float, nargs="*", default=[],
                     help="also run the author sizes with the default round schedule scaled by these factors")
     ap.add_argument("--seed", type=int, default=0)
@@ -193,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     params = HeuristicParams()
 
     # compile the kernels once, outside the timings
-    heuristic_solution(generated(20, 0), params=HeuristicParams(rounds=10))
+    heuristic_tour(generated(20, 0), params=HeuristicParams(rounds=10))
 
     exact = exact_means()
     lines_author: list[str] = []
@@ -226,8 +240,8 @@ def main(argv: list[str] | None = None) -> int:
             frows = []
             for e in exps:
                 best, _ = ref[e]
-                sol = heuristic_solution(probs[e], seed=args.seed, time_limit=args.time_limit, params=fp)
-                frows.append((100.0 * (check(probs[e], sol.tour).cost / best - 1.0), sol.seconds))
+                tour, seconds = timed_tour(probs[e], args.seed, args.time_limit, fp)
+                frows.append((100.0 * (check(probs[e], tour).cost / best - 1.0), seconds))
             line = summary_factor(size, f, fp.round_count(size), frows, g_mean, exact.get(size, float("nan")))
             print(line, flush=True)
             lines_factor.append(line)
@@ -239,8 +253,8 @@ def main(argv: list[str] | None = None) -> int:
             r, st = run_generated(p, args.seed, args.generated_time_limit)
             line = (f"| {p.name} | {n} | {r.cost:.4f} | {r.bound:.4f} | {r.certified_pct:.3f} "
                     f"| {'yes' if r.bound_complete else 'no'} | {r.greedy:.4f} | {100 * (1 - r.cost / r.greedy):.1f} "
-                    f"| {r.seconds:.1f} | {st['heuristic_seconds']:.1f} | {r.bound_seconds:.1f} "
-                    f"| {r.cpu_seconds:.1f} | {int(st['rounds'])} |")
+                    f"| {r.seconds:.1f} | {st.search.seconds:.1f} | {r.bound_seconds:.1f} "
+                    f"| {r.cpu_seconds:.1f} | {st.search.rounds} |")
             print(line, flush=True)
             lines_gen.append(line)
 
@@ -251,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             f"Command: `{' '.join(['.venv/bin/python', 'benchmarks/heuristic.py', *(argv or sys.argv[1:])])}`",
             "",
             f"Machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
-            f"compiled kernels: {'yes' if COMPILED else 'no (plain Python)'}; one thread; seed {args.seed}; "
+            f"compiled kernels: {'yes' if kernels_compiled() else 'no (plain Python)'}; one thread; seed {args.seed}; "
             f"default `HeuristicParams` ({params}).",
             "",
             f"Load average at the end of the run (2 cores, shared): {' '.join(f'{x:.1f}' for x in os.getloadavg())};",
@@ -275,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
                 "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
                 *lines_author,
                 "",
-                "LP bound with subtour cuts for each heuristic tour (`bound.lp_bound`, run to the end):",
+                "LP bound with subtour cuts for each heuristic tour (`arrange.solver.lp_bound`, run to the end):",
                 "below % = 1 - bound / published optimum; certified % = (heuristic cost - bound) / cost, the gap",
                 "the answer proves by itself; total s = heuristic + bound, what `solve(method=\"heuristic\")` costs;",
                 "complete = LP solved to the end (no violated cut found, no link of negative reduced cost).",
@@ -304,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
                 "## Generated instances (uniform in the unit square, start = end = (0, 0))",
                 "",
                 "The whole call `solve(problem, SolveParams(method=\"heuristic\", time_limit="
-                f"{args.generated_time_limit}))` per instance (None: the default budget of {DEFAULT_TIME_LIMIT:g} s "
+                f"{args.generated_time_limit}))` per instance (None: the default budget of {HEURISTIC_TIME_LIMIT:g} s "
                 "for tour + bound; the local search may use 60 % of it, the bound the rest). gap % = (cost - bound)",
                 "/ cost with the LP bound with subtour cuts; complete = the LP was solved to the end before the",
                 "time limit. seconds = the whole call (wall); heuristic s / bound s = its split; rounds = ILS rounds",

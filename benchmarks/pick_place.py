@@ -29,7 +29,7 @@ from arrange.scenes.spec import SceneSpec
 from arrange.sim.arm import Arm
 from arrange.sim.scene import build, object_poses
 from arrange.sim.world import World
-from arrange.solver.greedy import greedy_tour
+from arrange.solver import SolveParams, solve
 
 TOLERANCE = 0.005  # m, centre of the object to the centre of its slot
 SETTLE_STEPS = 600  # 2.5 s of simulated time after building
@@ -77,7 +77,7 @@ def run_scene(name: str, seed: int, limit: int | None = None, params: ExecutePar
         world.step(SETTLE_STEPS)  # let the scene come to rest (resting bodies sleep) before timing starts
         poses = object_poses(world, built)
         problem = spec.problem([p.pos[:2] for p in poses], [o.type for o in spec.objects])
-        tour = greedy_tour(problem)
+        tour = solve(problem, SolveParams(method="greedy")).tour
         if limit is not None:
             tour = tour[:limit]
         plan = make_plan(problem, tour, spec, item_yaw=[p.yaw for p in poses])

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from arrange import datasets
 from arrange.problem import Problem, load
-from arrange.solver import Solution, SolveParams, solve
+from arrange.solver import ShakingParams, Solution, SolveParams, solve
 
 HERE = Path(__file__).resolve().parent
 DATA = datasets.root()
@@ -50,7 +50,7 @@ def time_frame_table(files: list[Path], exhaustive: bool) -> tuple[list[str], di
         ref = p.extras["reference"]["optimal_cost"]
         mip = timed(p, method="mip")
         shk = timed(p, method="shaking") if exhaustive else None
-        prn = timed(p, method="shaking", prune=True)
+        prn = timed(p, method="shaking", shaking=ShakingParams(prune=True))
         grd = timed(p, method="greedy")
         exact = [mip, prn] + ([shk] if shk else [])
         ok = all(abs(s.cost - ref) <= 1e-6 * ref for s in exact) and mip.status == "optimal"

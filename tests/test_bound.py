@@ -11,12 +11,11 @@ import pytest
 
 from arrange.datasets import author_csv, published
 from arrange.problem import Item, Placeholder, Problem, load, load_author_all
-from arrange.solver import SolveParams, check, solve
-from arrange.solver.bound import BoundParams, _link_separate, _PricedLinkLP, lp_bound
+from arrange.solver import BoundParams, HeuristicStats, SolveParams, check, lp_bound, solve
 from arrange.solver.bruteforce import bruteforce_tour
 from arrange.solver.greedy import greedy_tour
 from arrange.solver.heuristic import heuristic_tour
-from arrange.solver.links import LinkGraph
+from arrange.solver.linklp import LinkGraph, LinkLP
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -100,29 +99,37 @@ def test_arc_bound_below_reference_optima(data_dir: Path) -> None:
 
 
 def test_sparse_pricing_matches_dense_reduced_costs() -> None:
-    """The optimistic-filter pricing finds exactly the links of negative reduced cost of a dense computation."""
+    """The optimistic-filter pricing finds exactly the links of negative reduced cost of a dense computation, and
+    the full pricing gives every link's reduced cost and the same bound."""
     p = uniform(60, 5)
     g = LinkGraph(p)
-    lp = _PricedLinkLP(g, np.union1d(g.candidates(3), g.tour_links(greedy_tour(p))))
+    lp = LinkLP(g, SolveParams(), np.union1d(g.candidates(3), g.tour_links(greedy_tour(p))))
     for _ in range(6):  # a few cut rounds so that cut duals are present
         lp.h.run()
-        sets = _link_separate(g, lp.cols, lp.x(), 50, True)
+        sets = g.separate(lp.cols, lp.x(), 50)
         if not sets:
             break
         lp.add_cuts(sets)
     lp.h.run()
     dual = lp.duals()
-    ids, rcs, value = lp.price(dual)
+    pricing = lp.price(dual)
     nn = g.n_nodes
     pi, mu = dual[:nn], np.maximum(dual[nn:], 0.0)
     assert lp.n_cuts > 0 and mu.max() > 0
-    masks = lp.masks[: lp.n_cuts]
-    dense = g.cost - pi[g.u] - pi[g.v] - mu @ (masks[:, g.u] != masks[:, g.v])
+    dense = g.cost - pi[g.u] - pi[g.v] - mu @ (lp.masks[:, g.u] != lp.masks[:, g.v])
     want = np.flatnonzero(dense < 0)
-    assert np.array_equal(np.sort(ids), want)
-    np.testing.assert_allclose(rcs[np.argsort(ids)], dense[want], atol=1e-9)
-    lagr = float(pi @ g.rhs + mu @ np.asarray(lp.cut_lo)) + float(np.minimum(dense, 0).sum())
-    assert value == pytest.approx(lagr, abs=1e-9)
+    assert np.array_equal(np.sort(pricing.ids), want)
+    np.testing.assert_allclose(pricing.rc[np.argsort(pricing.ids)], dense[want], atol=1e-9)
+    lagr = float(pi @ g.rhs + mu @ lp.cut_lo) + float(np.minimum(dense, 0).sum())
+    assert pricing.value == pytest.approx(lagr, abs=1e-9)
+    assert pricing.value <= float(lp.h.getInfo().objective_function_value) + 1e-7
+    full = lp.price(dual, full=True)
+    assert np.array_equal(full.ids, np.arange(g.n_links))
+    np.testing.assert_allclose(full.rc, dense, atol=1e-9)
+    assert full.value == pytest.approx(lagr, abs=1e-9)
+    # over the LP's own columns the exact reduced costs from the matrix agree with the pricing's
+    value, rc = lp.lagrangian(np.zeros(len(lp.cols)), np.ones(len(lp.cols)))
+    np.testing.assert_allclose(rc, dense[lp.cols], atol=1e-9)
     assert value <= float(lp.h.getInfo().objective_function_value) + 1e-7
 
 
@@ -137,7 +144,8 @@ def test_heuristic_method_on_300_generated_pairs_reports_bound_and_gap() -> None
     assert sol.bound < sol.cost
     assert 0.0 < sol.gap < 0.01
     assert "LP bound" in sol.message
-    assert sol.stats["heuristic_seconds"] > 0 and sol.stats["bound_seconds"] > 0
+    assert isinstance(sol.stats, HeuristicStats)
+    assert sol.stats.search.seconds > 0 and sol.stats.bound.seconds > 0
     assert sol.to_dict()["gap"] is not None
 
 
@@ -186,7 +194,7 @@ def test_dual_bound_matches_the_lp_optimum_on_random_lps() -> None:
     """The bound recomputed from HiGHS's duals equals the LP optimum (to the LP tolerances), never above it."""
     import highspy
 
-    from arrange.solver.mip import dual_bound, new_highs
+    from arrange.solver.highs import dual_bound, new_highs
 
     rng = np.random.default_rng(11)
     solved = 0

@@ -12,11 +12,11 @@ import pytest
 
 from arrange.datasets import author_csv, published
 from arrange.problem import Item, Placeholder, Problem, load, load_author_all
-from arrange.solver import SolveParams, solve
+from arrange.solver import HeuristicParams, HeuristicStats, SolveParams, heuristic_tour, solve
 from arrange.solver.bruteforce import bruteforce_tour
 from arrange.solver.check import check
 from arrange.solver.greedy import greedy_tour
-from arrange.solver.heuristic import HeuristicParams, heuristic_solution, heuristic_tour, start_tour
+from arrange.solver.heuristic import start_tour
 from arrange.solver.localsearch import Engine, seq_cost
 from arrange.solver.types import Move
 
@@ -169,8 +169,10 @@ def test_time_limit_caps_a_long_run() -> None:
     rng = np.random.default_rng(9)
     p = random_problem(rng, 200, 1, 0, 1)
     heuristic_tour(random_problem(rng, 20, 1, 0, 1))  # compiles the kernels in a fresh checkout, outside the cap
-    sol = heuristic_solution(p, seed=1, time_limit=0.3, params=HeuristicParams(rounds=10**9, chunk=64))
-    assert 0 < sol.stats["rounds"] < 10**9  # stopped by the cap, not by running out of rounds
+    sol = solve(p, SolveParams(method="heuristic", seed=1, time_limit=0.5,
+                               heuristic=HeuristicParams(rounds=10**9, chunk=64)))
+    assert isinstance(sol.stats, HeuristicStats)
+    assert 0 < sol.stats.search.rounds < 10**9  # stopped by the cap, not by running out of rounds
     assert check(p, sol.tour).feasible
     assert math.isclose(sol.cost, check(p, sol.tour).cost)
     assert sol.status == "feasible"
@@ -247,7 +249,7 @@ def test_plain_python_kernels_give_the_same_tour() -> None:
         "import numpy as np\n"
         "from test_heuristic import random_problem\n"
         "from arrange.solver import localsearch\n"
-        "from arrange.solver.heuristic import HeuristicParams, heuristic_tour\n"
+        "from arrange.solver import HeuristicParams, heuristic_tour\n"
         "assert localsearch.__file__.endswith('.py') and not localsearch.COMPILED\n"
         "p = random_problem(np.random.default_rng(21), 12, 2, 2, 2)\n"
         "print([(m.item, m.placeholder) for m in heuristic_tour(p, seed=4, params=HeuristicParams(rounds=30))])\n"

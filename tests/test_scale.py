@@ -10,9 +10,11 @@ import pytest
 
 from arrange.datasets import author_csv, published
 from arrange.problem import Item, Placeholder, Problem, load_author_all
-from arrange.solver import SolveParams, check, solve
+from arrange.solver import BranchParams, LinkParams, LinkStats, SolveParams, check, solve
 from arrange.solver.flows import components, source_min_cuts
-from arrange.solver.links import LinkGraph, LinkParams, applies, solve_links
+from arrange.solver.linklp import LinkGraph, applies
+from arrange.solver.links import solve_links
+from arrange.solver.mip import solve_arc_model
 
 
 def _random_problem(rng: np.random.Generator, n: int, same_end: bool) -> Problem:
@@ -50,30 +52,32 @@ def test_mip_equals_bruteforce_on_tiny_one_type_problems(warm: bool):
         assert check(p, got.tour).feasible
 
 
-def test_highs_branching_agrees_with_own_branching():
-    """The HiGHS MIP branch of the link solver proves the same optimum as the own branch and cut."""
+def test_link_and_arc_models_agree():
+    """The link model and the arc model, both through the shared branch and cut, prove one optimum."""
     rng = np.random.default_rng(5)
     for _ in range(5):
         p = _random_problem(rng, 12, same_end=True)
         start = solve(p, SolveParams(method="greedy")).tour
-        own = solve_links(p, SolveParams(), start, None, LinkParams(branching="own"))
-        highs = solve_links(p, SolveParams(), start, None, LinkParams(branching="highs"))
-        assert own.proven and highs.proven
-        assert own.cost == pytest.approx(highs.cost, rel=1e-9)
+        links = solve_links(p, SolveParams(), start, None)
+        arcs = solve_arc_model(p, SolveParams(), start, None)
+        assert links.proven and arcs.proven
+        assert links.cost == pytest.approx(arcs.cost, rel=1e-9)
 
 
 @pytest.mark.slow
-def test_branch_rules_and_lp_rebuilds_agree(data_dir: Path):
-    """Reliability and strong branching, with and without LP rebuilds or the guided search, prove one optimum."""
+def test_branching_and_lp_rebuilds_agree(data_dir: Path):
+    """With and without LP rebuilds, the guided search, strong branching or reliable pseudo-costs, one optimum."""
     probs = load_author_all(author_csv("100"))
     pub = _published("100")
     for k in (1003, 1010):
         start = solve(probs[k], SolveParams(method="greedy")).tour
         costs = []
-        for lk in (LinkParams(), LinkParams(branch_rule="strong"), LinkParams(rebuild_share=0.0, guided_rounds=0),
-                   LinkParams(rebuild_share=1.0, reliability=0)):
-            res = solve_links(probs[k], SolveParams(), start, None, lk)
+        for params in (SolveParams(), SolveParams(branch=BranchParams(strong_candidates=0)),
+                       SolveParams(branch=BranchParams(rebuild_share=0.0), links=LinkParams(guided_rounds=0)),
+                       SolveParams(branch=BranchParams(rebuild_share=1.0, reliability=0))):
+            res = solve_links(probs[k], params, start, None)
             assert res.proven and res.bound == res.cost
+            assert isinstance(res.stats, LinkStats) and res.stats.branch is not None
             assert check(probs[k], res.tour).cost == pytest.approx(res.cost, rel=1e-12)
             costs.append(res.cost)
         assert max(costs) - min(costs) <= 1e-9 * costs[0]

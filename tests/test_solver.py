@@ -11,7 +11,17 @@ import pytest
 
 from arrange.datasets import author_csv, published
 from arrange.problem import Item, Placeholder, Problem, load, load_author_all
-from arrange.solver import Move, SolveParams, SolverError, check, solve, tour_cost
+from arrange.solver import (
+    Move,
+    PulpParams,
+    ShakingParams,
+    ShakingStats,
+    SolveParams,
+    SolverError,
+    check,
+    solve,
+    tour_cost,
+)
 from arrange.solver.bruteforce import bruteforce_tour
 from arrange.solver.check import InfeasibleTourError
 from arrange.solver.greedy import greedy_tour
@@ -47,7 +57,7 @@ def test_exact_methods_equal_bruteforce(method: str, count: int):
     for k in range(count):
         p = random_tiny(rng)
         _, best = bruteforce_tour(p)
-        sol = solve(p, SolveParams(method=method, prune=(k % 2 == 1)))
+        sol = solve(p, SolveParams(method=method, shaking=ShakingParams(prune=(k % 2 == 1))))
         assert sol.status == "optimal", (k, sol)
         assert sol.cost == pytest.approx(best, rel=1e-9, abs=1e-9), (k, p)
         assert check(p, sol.tour).feasible
@@ -92,7 +102,7 @@ def test_pulp_cbc_agrees_on_typed_samples(data_dir: Path):
     """The PuLP backend with CBC proves the same optimum as mip on typed instances of every set."""
     for name in ["tiny/tiny_07", "packing/packing_02", "conveyor/conveyor_04", "chess/chess_03"]:
         p = load(data_dir / "typed" / f"{name}.json")
-        sol = solve(p, SolveParams(method="pulp", solver="CBC"))
+        sol = solve(p, SolveParams(method="pulp", pulp=PulpParams("CBC")))
         assert sol.status == "optimal"
         assert sol.cost == pytest.approx(p.extras["reference"]["optimal_cost"], rel=1e-6)
 
@@ -100,7 +110,7 @@ def test_pulp_cbc_agrees_on_typed_samples(data_dir: Path):
 def test_pulp_highs_by_name(data_dir: Path):
     """The PuLP backend runs HiGHS when asked by name."""
     p = load(data_dir / "typed" / "tiny" / "tiny_12.json")
-    sol = solve(p, SolveParams(method="pulp", solver="HiGHS"))
+    sol = solve(p, SolveParams(method="pulp", pulp=PulpParams("HiGHS")))
     assert sol.status == "optimal"
     assert sol.cost == pytest.approx(p.extras["reference"]["optimal_cost"], rel=1e-6)
 
@@ -109,7 +119,7 @@ def test_pulp_unknown_solver(data_dir: Path):
     """An unknown PuLP solver name is refused with the names that exist."""
     p = load(data_dir / "typed" / "tiny" / "tiny_12.json")
     with pytest.raises(SolverError, match="does not know a solver named 'NOPE'"):
-        solve(p, SolveParams(method="pulp", solver="NOPE"))
+        solve(p, SolveParams(method="pulp", pulp=PulpParams("NOPE")))
 
 
 def _published(suffix: str) -> dict[int, float]:
@@ -139,7 +149,7 @@ def test_shaking_equals_mip_on_time_frames(data_dir: Path, step: int):
     slow run, all 46 in the benchmark)."""
     for f in sorted(glob.glob(str(data_dir / "timeframe46" / "*.json")))[::step]:
         p = load(f)
-        sol = solve(p, SolveParams(method="shaking", prune=True))
+        sol = solve(p, SolveParams(method="shaking", shaking=ShakingParams(prune=True)))
         assert sol.cost == pytest.approx(p.extras["reference"]["optimal_cost"], rel=1e-9), f
 
 
@@ -148,7 +158,7 @@ def test_exhaustive_shaking_on_smallest_time_frame(data_dir: Path):
     p = load(data_dir / "timeframe46" / "tf46_02.json")
     assert order_count(p) == p.extras["reference"]["orderings"] == 13824
     sol = solve(p, SolveParams(method="shaking"))
-    assert sol.stats["assignments"] == 13824
+    assert sol.stats == ShakingStats(13824, 13824)
     assert sol.cost == pytest.approx(p.extras["reference"]["optimal_cost"], rel=1e-9)
 
 
@@ -159,7 +169,7 @@ def test_shaking_refuses_too_many_orders(data_dir: Path):
         solve(p, SolveParams(method="shaking"))
     q = load(data_dir / "timeframe46" / "tf46_02.json")
     with pytest.raises(SolverError, match="13,824"):
-        solve(q, SolveParams(method="shaking", max_orders=1000))
+        solve(q, SolveParams(method="shaking", shaking=ShakingParams(max_orders=1000)))
 
 
 def test_greedy_reproduces_recorded_costs(data_dir: Path):
@@ -220,3 +230,15 @@ def test_params_range_checks():
                       ({"threads": 0}, "threads"), ({"seed": -1}, "seed")]:
         with pytest.raises(ValueError, match=words):
             SolveParams(**kw)
+
+
+def test_nested_params_are_checked_by_name():
+    """Each method's own parameters refuse bad values by name, and SolveParams refuses a wrong kind."""
+    from arrange.solver import BoundParams, BranchParams, HeuristicParams, LinkParams
+
+    for make, words in [(lambda: ShakingParams(max_orders=0), "max_orders"), (lambda: PulpParams(""), "solver"),
+                        (lambda: LinkParams(k=0), "k"), (lambda: BranchParams(rebuild_share=2.0), "rebuild_share"),
+                        (lambda: HeuristicParams(or_len=0), "or_len"), (lambda: BoundParams(max_cuts=0), "max_cuts"),
+                        (lambda: SolveParams(heuristic=BoundParams()), "heuristic")]:  # type: ignore[arg-type]
+        with pytest.raises(ValueError, match=words):
+            make()

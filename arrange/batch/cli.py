@@ -184,12 +184,12 @@ def cmd_batch(args: argparse.Namespace) -> int:
         if args.address is not None and args.engine != "ray":
             raise ValueError("--address: names a Ray cluster to join; give --engine ray too")
         if args.batch_command == "solve":
-            from arrange.solver import SolveParams
+            from arrange.solver import PulpParams, ShakingParams, SolveParams
 
             results_path = Path(args.out)
-            params = SolveParams(method=args.method, solver=args.solver, time_limit=args.time_limit,
-                                 rel_gap=args.gap, seed=args.seed, threads=args.threads, max_orders=args.max_orders,
-                                 prune=args.prune)
+            params = SolveParams(method=args.method, time_limit=args.time_limit, rel_gap=args.gap, seed=args.seed,
+                                 threads=args.threads, shaking=ShakingParams(args.max_orders, args.prune),
+                                 pulp=PulpParams(args.solver))
             refs, notes = J.expand(args.paths, args.experiment)
             kill = args.kill_after or (2 * args.time_limit + 30.0 if args.time_limit else None)
             jobs = J.solve_jobs(refs, params, kill)

@@ -129,9 +129,9 @@ def _prepare_solve(ref: ProblemRef, params: Any) -> SolveTask:
 
 def solve_params_doc(params: Any) -> dict[str, Any]:
     """The parameters a results line records (and a resumed batch must share)."""
-    return {"method": params.method, "solver": params.solver, "time_limit": params.time_limit,
+    return {"method": params.method, "solver": params.pulp.solver, "time_limit": params.time_limit,
             "gap": params.rel_gap, "seed": params.seed, "threads": params.threads,
-            "max_orders": params.max_orders, "prune": params.prune}
+            "max_orders": params.shaking.max_orders, "prune": params.shaking.prune}
 
 
 def solve_jobs(refs: Sequence[ProblemRef], params: Any, wall_limit: float | None) -> list[Job]:

@@ -36,3 +36,11 @@ def note(module: str, file: str, compiled: bool) -> None:
         _warned.add(module)
         log.warning(f"arrange: the compiled {module} is older than {source.name}; rebuild it with "
                     "`pip install -e .` (or `make`)")
+
+
+def kernels_compiled() -> bool:
+    """True when every kernel module runs compiled (imports them, and so numpy)."""
+    import importlib
+
+    return all(not str(importlib.import_module(f"arrange.solver.{name}").__file__).endswith(".py")
+               for name in KERNELS)

@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,92 +29,11 @@ from arrange.solver.check import check
 from arrange.solver.control import SolveControl, stopped
 from arrange.solver.greedy import greedy_tour
 from arrange.solver.localsearch import Engine, greedy_single, seq_cost
-from arrange.solver.types import Move, Solution, SolverError, Tour
+from arrange.solver.params import HEURISTIC_TIME_LIMIT, BoundParams, HeuristicParams
+from arrange.solver.stats import HeuristicStats, SearchStats
+from arrange.solver.types import Move, SolverError, Tour
 
-if TYPE_CHECKING:
-    from arrange.solver.bound import BoundParams
-
-DEFAULT_TIME_LIMIT = 50.0  # seconds for tour + bound when the caller gives none (binds from about 1,500 pairs)
 TOUR_SHARE = 0.6  # the share of the time budget the local search may use; the bound gets the rest
-
-
-@dataclass(frozen=True)
-class HeuristicParams:
-    """Tunables of the iterated local search.
-
-    rounds: perturbation rounds (None: `rounds_scale` * (n / 100) ** `rounds_power` for n items, clamped
-    to `min_rounds`..`max_rounds`: larger problems need more rounds per item to reach the same gap);
-    neighbours: candidate list length; max_bridge: longest run of pairs moved by one kick;
-    reassign_every: rounds between placeholder re-assignments (0: only at the start and end);
-    max_reassign_n: largest item count for which the assignment is used;
-    chunk: rounds per compiled call (the time cap is checked between chunks);
-    place_kicks: per mille of kicks that re-choose a placeholder (typed or spare problems only);
-    accept_ppm: a round that ends within this many parts per million of the best tour is kept, at up to
-    `accept_ref_n` items; above, the window shrinks as accept_ref_n / n (a kick moves a few pairs, so the
-    window follows one pair's share of the tour: 300 ppm at 2,000 pairs lost 0.2 % of length);
-    patience, max_strength: every `patience` rounds without progress add a kick step, up to `max_strength`;
-    pair_reverse: try reversals of runs of whole pairs also on single-type one-section problems (always on
-    otherwise, where 2-opt is often blocked by types or sections).
-    The defaults were tuned on the author sets (seed 0, first 100 / 20 instances, CPU time on this machine):
-    10 neighbours, Or-opt up to 3 pairs and a 300 ppm acceptance reach 0.075-0.084 % mean gap at 100 pairs
-    in 400 rounds (0.057 s), where the earlier 8 / 2 / 0 ppm with pair reversals needed 1200 rounds (0.16 s)
-    for 0.074 %; at 300 pairs 0.074 % in 1.6 s against 0.083 % in 2.9 s. Pair reversals, on here, cost
-    more than they gave at these settings.
-    """
-
-    rounds: int | None = None
-    rounds_scale: float = 400.0
-    rounds_power: float = 3.2
-    min_rounds: int = 400
-    max_rounds: int = 100_000
-    neighbours: int = 10
-    max_bridge: int = 30
-    or_len: int = 3
-    reassign_every: int = 0
-    max_reassign_n: int = 2500
-    chunk: int = 256
-    place_kicks: int = 500
-    accept_ppm: float = 300.0
-    accept_ref_n: int = 100
-    patience: int = 100
-    max_strength: int = 1
-    pair_reverse: bool = False
-
-    def __post_init__(self) -> None:
-        if self.rounds is not None and self.rounds < 0:
-            raise ValueError(f"rounds: expected a non-negative integer or None, got {self.rounds!r}")
-        if self.min_rounds < 0:
-            raise ValueError(f"min_rounds: expected a non-negative integer, got {self.min_rounds!r}")
-        if self.max_rounds < self.min_rounds:
-            raise ValueError(f"max_rounds: expected >= min_rounds ({self.min_rounds}), got {self.max_rounds!r}")
-        if not self.rounds_scale >= 0:
-            raise ValueError(f"rounds_scale: expected >= 0, got {self.rounds_scale!r}")
-        if not 0 <= self.rounds_power <= 4:
-            raise ValueError(f"rounds_power: expected 0..4, got {self.rounds_power!r}")
-        if self.neighbours < 1:
-            raise ValueError(f"neighbours: expected at least 1, got {self.neighbours!r}")
-        if self.max_bridge < 1:
-            raise ValueError(f"max_bridge: expected at least 1, got {self.max_bridge!r}")
-        if not 1 <= self.or_len <= 10:
-            raise ValueError(f"or_len: expected 1..10, got {self.or_len!r}")
-        if not 0 <= self.place_kicks <= 1000:
-            raise ValueError(f"place_kicks: expected 0..1000 (per mille), got {self.place_kicks!r}")
-        if not 0 <= self.accept_ppm <= 1e5:
-            raise ValueError(f"accept_ppm: expected 0..100000, got {self.accept_ppm!r}")
-        if self.accept_ref_n < 1:
-            raise ValueError(f"accept_ref_n: expected at least 1, got {self.accept_ref_n!r}")
-        if self.patience < 1 or self.max_strength < 1:
-            raise ValueError(f"patience, max_strength: expected >= 1, got {self.patience!r}, {self.max_strength!r}")
-        if self.chunk < 1:
-            raise ValueError(f"chunk: expected at least 1, got {self.chunk!r}")
-        if self.reassign_every < 0:
-            raise ValueError(f"reassign_every: expected >= 0, got {self.reassign_every!r}")
-
-    def round_count(self, n_items: int) -> int:
-        if self.rounds is not None:
-            return self.rounds
-        want = int(round(self.rounds_scale * (n_items / 100.0) ** self.rounds_power))
-        return min(self.max_rounds, max(self.min_rounds, want))
 
 
 def _best_length(eng: Engine) -> float:
@@ -165,7 +83,7 @@ def heuristic_tour(
 def _run(
     problem: Problem, seed: int, time_limit: float | None, params: HeuristicParams, initial: Tour | None,
     control: SolveControl | None = None,
-) -> tuple[Tour, dict[str, float]]:
+) -> tuple[Tour, SearchStats]:
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
     if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
@@ -216,18 +134,7 @@ def _run(
     res = check(problem, tour)
     if not res.feasible:  # never expected; refuse rather than return a broken tour
         raise SolverError(f"heuristic: produced an infeasible tour: {'; '.join(res.errors)}")
-    info: dict[str, float] = {"rounds": float(done), "seconds": time.perf_counter() - t0, "cost": res.cost}
-    info.update({k: float(v) for k, v in eng.counts().items()})
-    return tour, info
-
-
-def heuristic_solution(
-    problem: Problem, seed: int = 0, time_limit: float | None = None, params: HeuristicParams | None = None
-) -> Solution:
-    """`heuristic_tour` wrapped as a `Solution` (status `feasible`, no bound: -inf)."""
-    t0 = time.perf_counter()
-    tour, info = _run(problem, seed, time_limit, params or HeuristicParams(), None)
-    return Solution("feasible", tour, info["cost"], float("-inf"), time.perf_counter() - t0, "heuristic", stats=info)
+    return tour, SearchStats(done, time.perf_counter() - t0, res.cost, **eng.counts())
 
 
 @dataclass(frozen=True)
@@ -239,7 +146,7 @@ class HeuristicResult:
     bound: float
     proven: bool
     message: str
-    stats: dict[str, float]
+    stats: HeuristicStats
 
 
 def heuristic_with_bound(
@@ -251,20 +158,19 @@ def heuristic_with_bound(
     control: SolveControl | None = None,
 ) -> HeuristicResult:
     """The local search's tour and the LP bound with subtour cuts, within `time_limit` seconds together
-    (None: `DEFAULT_TIME_LIMIT`). The search may use `TOUR_SHARE` of the budget (it stops earlier when
+    (None: `HEURISTIC_TIME_LIMIT`). The search may use `TOUR_SHARE` of the budget (it stops earlier when
     its rounds are done, at small sizes long before), the bound the rest; a bound stopped by the time
     limit is the Lagrangian bound of its last priced duals, still valid, only weaker; so is one stopped by a
     request through `control`."""
     if time_limit is not None and not (time_limit > 0 and math.isfinite(time_limit)):
         raise ValueError(f"time_limit: expected a positive number of seconds, got {time_limit!r}")
     t0 = time.perf_counter()
-    budget = DEFAULT_TIME_LIMIT if time_limit is None else time_limit
+    budget = HEURISTIC_TIME_LIMIT if time_limit is None else time_limit
     tour, info = _run(problem, seed, TOUR_SHARE * budget, params or HeuristicParams(), None, control)
-    t1 = time.perf_counter()
     from arrange.solver.bound import lp_bound  # HiGHS: only for the bound
 
     lb = lp_bound(problem, tour, deadline=t0 + budget, params=bound_params, control=control)
-    cost = info["cost"]
+    cost = info.cost
     bound = min(lb.bound, cost)
     proven = lb.bound >= cost - 1e-9 * max(1.0, abs(cost))
     what = {"links": "LP bound of the link model with subtour cuts",
@@ -277,8 +183,4 @@ def heuristic_with_bound(
             "stopped early, Lagrangian bound of the last priced duals" if lb.model == "links"
             else "stopped early, LP value of the last round")
         message = f"heuristic tour; {what}, {state}" + (f" ({lb.message})" if lb.message else "")
-    stats = dict(info)
-    stats.update({"heuristic_seconds": t1 - t0, "bound_seconds": lb.seconds, "bound": lb.bound,
-                  "bound_rounds": float(lb.rounds), "bound_cuts": float(lb.cuts), "bound_priced": float(lb.priced),
-                  "bound_complete": float(lb.complete)})
-    return HeuristicResult(tour, cost, bound, proven, message, stats)
+    return HeuristicResult(tour, cost, bound, proven, message, HeuristicStats(info, lb))

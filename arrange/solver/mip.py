@@ -1,237 +1,130 @@
-"""Exact solve of the arc model with HiGHS (highspy): LP cut rounds, then MIP solves with subtour cuts.
+"""Exact solve of the arc model (types, spares, sections) with HiGHS LPs and the shared branch and cut.
 
-highspy has no working lazy-constraint callback, so the loop is: solve the LP relaxation and add
-violated subtour cuts (support components, then exact min cuts) until none is left; switch to
-integers and solve; whenever the integer answer holds subtours, add their cuts and solve again,
-restarting from the best tour known. Every answer's cost is recomputed by `check` and compared
-with the bound HiGHS reports.
+The root: the LP relaxation over all arcs, tightened by the cut loop (`cutloop`; support components, then
+exact min cuts), its bound from exact duals (`highs.lagrangian`); then the branch and cut of `branch` from the
+best tour known, every arc whose root reduced cost exceeds the gap ruled out. Every bound the answer carries
+is the Lagrangian bound of some dual answer, as on the link model, never a solver's reported objective.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import sys
-import time
-from dataclasses import dataclass, field
 
-import highspy
 import numpy as np
 
 from arrange.problem import Problem
+from arrange.solver.branch import branch_and_cut
 from arrange.solver.check import check
 from arrange.solver.control import STOPPED, SolveControl, stopped
-from arrange.solver.model import ArcModel, Rows, make_rows, simple_bound
-from arrange.solver.types import SolveParams, Tour
+from arrange.solver.cutloop import cut_and_price
+from arrange.solver.greedy import greedy_tour
+from arrange.solver.highs import INF, MS, ColumnMatrix, add_rows, new_highs, time_left
+from arrange.solver.model import ArcModel, make_rows, simple_bound
+from arrange.solver.params import SolveParams
+from arrange.solver.stats import ArcStats, BranchStats
+from arrange.solver.types import ExactResult, Tour
 
-MS = highspy.HighsModelStatus
-TOL = 1e-9
+__all__ = ["ArcLP", "new_highs", "solve_arc_model", "time_left"]  # new_highs, time_left: for older callers
 
-
-@dataclass
-class CutLoopResult:
-    """What the solve loop produced; turned into a `Solution` by `arrange.solver.solve`."""
-
-    tour: Tour | None
-    cost: float
-    bound: float
-    proven: bool
-    message: str = ""
-    stats: dict[str, float] = field(default_factory=dict)
+EPS_REL = 1e-10  # a bound within this share of the incumbent proves it
 
 
-def new_highs() -> highspy.Highs:
-    """A Highs instance; its one-time banner goes to /dev/null, not into a caller's stdout (e.g. JSON)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            h = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-    return h
+class ArcLP:
+    """The arc model's LP in HiGHS, every arc a column, with its base rows and the subtour cuts added so far."""
+
+    def __init__(self, model: ArcModel, params: SolveParams) -> None:
+        self.model = model
+        na = model.n_arcs
+        self.h = new_highs(params)
+        self.h.addCols(na, model.cost, np.zeros(na), np.ones(na), 0, np.zeros(na, dtype=np.int32),
+                       np.zeros(0, dtype=np.int32), np.zeros(0))
+        self.cols = self.pos = np.arange(na)
+        self.matrix = ColumnMatrix()
+        self.matrix.add(cost=model.cost)
+        self.cuts = 0
+        self._add(model.rows.lower, model.rows.upper, model.rows.starts, model.rows.index, model.rows.value)
+
+    def _add(self, lower: np.ndarray, upper: np.ndarray, starts: np.ndarray, index: np.ndarray,
+             value: np.ndarray) -> None:
+        first = len(self.matrix.row_lower)
+        lengths = np.diff(np.append(starts, len(index)))
+        self.matrix.add(lower=lower, upper=upper, rows=first + np.repeat(np.arange(len(lower)), lengths), cols=index,
+                        values=value)
+        add_rows(self.h, lower, upper, starts, index, value)
+
+    def add_cuts(self, sets: list[np.ndarray]) -> None:
+        """Add the subtour cuts x(in(S)) >= 1 of the node sets `sets`."""
+        if not sets:
+            return
+        rows = make_rows([self.model.cut_row(s) for s in sets])
+        self._add(rows.lower, np.full(rows.count, INF), rows.starts, rows.index, rows.value)
+        self.cuts += len(sets)
+
+    def x(self) -> np.ndarray:
+        return np.asarray(self.h.getSolution().col_value)
+
+    def duals(self) -> np.ndarray:
+        return np.asarray(self.h.getSolution().row_dual, dtype=float)
+
+    def lagrangian(self, lo: np.ndarray, hi: np.ndarray) -> tuple[float, np.ndarray]:
+        """The bound of the current row duals over the column bounds lo..hi, and its reduced costs."""
+        return self.matrix.bound(self.duals(), lo, hi)
+
+    def separate(self, x: np.ndarray, integral: bool) -> list[np.ndarray]:
+        return self.model.separate(x, mincut=not integral)
+
+    def tour(self, x: np.ndarray) -> Tour | None:
+        return self.model.x_to_tour(x)
+
+    def rebuilt(self, keep: np.ndarray) -> None:
+        """Not rebuilt: every arc stays a column (the models are small)."""
+        return None
 
 
-def time_left(h: highspy.Highs, deadline: float | None, reserve: float = 0.0,
-              control: SolveControl | None = None) -> bool:
-    """Give `h` the wall time left before `deadline` (a `time.perf_counter()` value) less `reserve`;
-    False when none is left or a stop was requested through `control`. HiGHS counts its time limit over all
-    runs of one instance, so the limit set is its run time so far plus what is left."""
-    if stopped(control):
-        return False
-    if deadline is None:
-        return True
-    left = deadline - time.perf_counter() - reserve
-    if left <= 0:
-        return False
-    h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))
-    return True
-
-
-def dual_bound(h: highspy.Highs) -> float:
-    """A lower bound on the optimum of the minimisation LP in `h`, from its current row duals alone (reduced
-    costs recomputed, each column at its cheaper bound, duals of the wrong sign for their row clipped to 0):
-    valid for any duals, so unlike the reported objective it does not inherit the solver's tolerances."""
-    lp = h.getLp()
-    a = lp.a_matrix_
-    if a.format_ != highspy.MatrixFormat.kColwise:
-        raise ValueError("dual_bound: expected a column-wise constraint matrix")
-    y = np.asarray(h.getSolution().row_dual, dtype=float)
-    lo_r, hi_r = np.asarray(lp.row_lower_, dtype=float), np.asarray(lp.row_upper_, dtype=float)
-    y = np.where((y > 0) & ~np.isfinite(lo_r), 0.0, y)
-    y = np.where((y < 0) & ~np.isfinite(hi_r), 0.0, y)
-    value = float(np.where(y > 0, y * np.where(np.isfinite(lo_r), lo_r, 0.0),
-                           y * np.where(np.isfinite(hi_r), hi_r, 0.0)).sum())
-    start = np.asarray(a.start_, dtype=np.int64)
-    index = np.asarray(a.index_, dtype=np.int64)
-    coef = np.asarray(a.value_, dtype=float)
-    col_of = np.repeat(np.arange(lp.num_col_), np.diff(start))
-    rc = np.asarray(lp.col_cost_, dtype=float) - np.bincount(col_of, weights=coef * y[index], minlength=lp.num_col_)
-    lo_c, hi_c = np.asarray(lp.col_lower_, dtype=float), np.asarray(lp.col_upper_, dtype=float)
-    at = np.where(rc > 0, lo_c, np.where(rc < 0, hi_c, 0.0))
-    if not np.all(np.isfinite(at[rc != 0])):
-        return -math.inf  # a column with an infinite bound on its cheaper side: no finite bound from these duals
-    return value + float((rc * np.where(rc != 0, at, 0.0)).sum()) + float(lp.offset_)
-
-def _options(h: highspy.Highs, params: SolveParams) -> None:
-    h.setOptionValue("output_flag", bool(params.verbose))
-    h.setOptionValue("threads", int(params.threads))
-    h.setOptionValue("random_seed", int(params.seed))
-    h.setOptionValue("mip_rel_gap", float(params.rel_gap))
-    h.setOptionValue("mip_abs_gap", 0.0 if params.rel_gap == 0.0 else 1e-6)
-    # presolve costs more than it saves once the cut rounds have tightened the model, and with a
-    # starting solution it once produced a wrong "optimal" answer
-    h.setOptionValue("presolve", "off")
-
-
-def _add_rows(h: highspy.Highs, rows: Rows) -> None:
-    if rows.count == 0:
-        return
-    h.addRows(rows.count, rows.lower, rows.upper, len(rows.index), rows.starts, rows.index, rows.value)
-
-
-def solve_arc_model(
-    problem: Problem,
-    params: SolveParams,
-    incumbent: Tour | None,
-    deadline: float | None,
-    max_lp_rounds: int = 50,
-    max_mip_rounds: int = 200,
-    control: SolveControl | None = None,
-) -> CutLoopResult:
+def solve_arc_model(problem: Problem, params: SolveParams, incumbent: Tour | None, deadline: float | None,
+                    control: SolveControl | None = None) -> ExactResult:
     """Solve to proven optimality (or until `deadline`, a `time.perf_counter()` value, or a stop requested
     through `control`)."""
     model = ArcModel(problem)
-    h = new_highs()
-    _options(h, params)
-    unwatch = control.watch(h, "arc model LP", mip=False) if control is not None else None
-    inf = highspy.kHighsInf
+    lp = ArcLP(model, params)
     na = model.n_arcs
-    h.addCols(na, model.cost, np.zeros(na), np.ones(na), 0, np.zeros(na, dtype=np.int32),
-              np.zeros(0, dtype=np.int32), np.zeros(0))
-    _add_rows(h, model.rows)
+    zeros, ones = np.zeros(na), np.ones(na)
+    best_tour = incumbent if incumbent is not None else greedy_tour(problem)
+    best_cost = check(problem, best_tour).cost
 
-    best_tour = incumbent
-    best_cost = check(problem, incumbent).cost if incumbent is not None else math.inf
-    bound = simple_bound(problem)
-    stats = {"arcs": float(na), "cuts": 0.0, "lp_rounds": 0.0, "mip_solves": 0.0, "mip_nodes": 0.0}
+    def price(dual: np.ndarray, add: bool) -> tuple[float, int]:
+        return lp.matrix.bound(dual, zeros, ones)[0], 0
 
-    def add_cuts(sets: list[np.ndarray]) -> None:
-        rows = make_rows([model.cut_row(s) for s in sets])
-        rows = Rows(rows.lower, np.full(rows.count, inf), rows.starts, rows.index, rows.value)
-        _add_rows(h, rows)
-        stats["cuts"] += len(sets)
-
-    # LP rounds: tighten the relaxation before branching
-    lp_value = -math.inf
-    for _ in range(max_lp_rounds):
-        if not time_left(h, deadline, control=control):
-            break
-        h.run()
-        if h.getModelStatus() != MS.kOptimal:
-            break
-        stats["lp_rounds"] += 1
-        x = np.asarray(h.getSolution().col_value)
-        lp_value = float(h.getInfo().objective_function_value)
-        bound = max(bound, lp_value)
-        if control is not None:
-            control.update(f"arc model LP, round {int(stats['lp_rounds'])}", best_cost, bound)
-        sets = model.separate_fractional(x)
-        if not sets:
-            break
-        add_cuts(sets)
-
-    # reduced-cost fixing: an arc whose reduced cost exceeds the gap between the incumbent and the
-    # LP bound cannot be in any tour at least as good as the incumbent
-    if best_tour is not None and h.getModelStatus() == MS.kOptimal and stats["lp_rounds"] > 0:
-        rc = np.asarray(h.getSolution().col_dual)
-        off = np.flatnonzero(rc > (best_cost - lp_value) + 1e-7 * max(1.0, best_cost))
-        if len(off):
-            h.changeColsBounds(len(off), off.astype(np.int32), np.zeros(len(off)), np.zeros(len(off)))
-        stats["fixed_arcs"] = float(len(off))
-    h.changeColsIntegrality(na, np.arange(na, dtype=np.int32), np.full(na, highspy.HighsVarType.kInteger))
+    unwatch = control.watch(lp.h, "arc model LP", mip=False) if control is not None else None
+    loop = cut_and_price(lp.h, lambda: model.separate(lp.x()), lp.add_cuts, price, max_rounds=params.arcs.max_lp_rounds,
+                         deadline=deadline, control=control, stage="arc model LP", incumbent=best_cost, price_every=1,
+                         bound=simple_bound(problem))
     if unwatch is not None:
         unwatch()
-        unwatch = control.watch(h, "arc model MIP", mip=True) if control is not None else None
-    message = ""
-    proven = False
-    for _ in range(max_mip_rounds):
-        if not time_left(h, deadline, control=control):
-            message = STOPPED if stopped(control) else "time limit reached"
-            break
-        if best_tour is not None:
-            sol = highspy.HighsSolution()
-            sol.col_value = model.tour_to_x(best_tour).tolist()
-            sol.value_valid = True
-            h.setSolution(sol)
-        h.run()
-        stats["mip_solves"] += 1
-        status = h.getModelStatus()
-        info = h.getInfo()
-        stats["mip_nodes"] += float(info.mip_node_count)
-        if status == MS.kInfeasible:
-            message = "the model is infeasible"
-            break
-        run_bound = float(info.mip_dual_bound) if math.isfinite(info.mip_dual_bound) else -math.inf
-        have_x = info.primal_solution_status == 2  # kSolutionStatusFeasible
-        tour = None
-        if have_x:
-            x = np.asarray(h.getSolution().col_value)
-            tour = model.x_to_tour(x)
-            if tour is None:
-                sets = model.components(x)
-                if sets:
-                    add_cuts(sets)
-            else:
-                cost = check(problem, tour).cost
-                if cost < best_cost - TOL:
-                    best_tour, best_cost = tour, cost
-        if status == MS.kOptimal and tour is not None:
-            if best_cost < run_bound - 1e-7 * max(1.0, abs(run_bound)):
-                # a tour cheaper than the model's own bound: distrust this run and solve again without a start
-                best_tour = None
-                continue
-            bound = max(bound, run_bound)
-            proven = best_cost - bound <= max(1e-9, params.rel_gap * best_cost) + 1e-9 * max(1.0, best_cost)
-            if not proven:
-                message = "stopped at the requested relative gap"
-            break
-        if status == MS.kOptimal:
-            # optimum of the relaxation has subtours: its value is a valid bound
-            bound = max(bound, run_bound)
-            continue
-        if status in (MS.kTimeLimit, MS.kInterrupt):
-            bound = max(bound, run_bound)
-            message = STOPPED if stopped(control) else "time limit reached"
-            break
-        message = f"HiGHS stopped with status {h.modelStatusToString(status)}"
-        break
-    else:
-        message = f"no single tour after {max_mip_rounds} cut rounds"
-    if unwatch is not None:
-        unwatch()
-    if best_tour is not None:
-        bound = min(bound, best_cost)
-    return CutLoopResult(best_tour, best_cost, bound, proven, message, stats)
+    bound = loop.bound
+
+    def stats(fixed: int = 0, branch: BranchStats | None = None) -> ArcStats:
+        return ArcStats(na, loop.cuts, loop.rounds, fixed, 0, branch)
+
+    if stopped(control):
+        return ExactResult(best_tour, best_cost, min(bound, best_cost), False, STOPPED, stats())
+    if bound >= best_cost - EPS_REL * max(1.0, best_cost):
+        return ExactResult(best_tour, best_cost, best_cost, True, "", stats())
+    if bound >= best_cost * (1.0 - params.rel_gap):
+        return ExactResult(best_tour, best_cost, bound, False, "stopped at the requested relative gap", stats())
+    if not loop.complete and loop.cuts and time_left(lp.h, deadline, control=control):
+        lp.h.run()  # the duals must belong to the rows as they are now
+    if lp.h.getModelStatus() == MS.kInfeasible:
+        return ExactResult(None, math.inf, math.inf, False, "the model is infeasible", stats())
+    if lp.h.getModelStatus() != MS.kOptimal:
+        return ExactResult(best_tour, best_cost, min(bound, best_cost), False, "time limit reached", stats())
+    # reduced-cost fixing needs the bound and the reduced costs of one and the same dual answer
+    root_value, rc = lp.lagrangian(zeros, ones)
+    bound = max(bound, root_value)
+    fixed = int(np.count_nonzero(root_value + np.maximum(rc, 0.0) > best_cost + 1e-9))
+    bp = params.branch
+    strong = bp.strong_candidates if bp.strong_candidates is not None else 4
+    res = branch_and_cut(lp, na, problem, best_tour, best_cost, root_value, rc, float(params.rel_gap), deadline,
+                         bp, strong, control)
+    return ExactResult(res.tour, res.cost, max(res.bound, min(bound, res.cost)) if not res.proven else res.bound,
+                       res.proven, res.message, stats(fixed, res.stats))

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from arrange.problem import Problem
-from arrange.solver import flows
+from arrange.solver.separation import min_cut_sets, support_parts
 from arrange.solver.types import Move, Tour
 
 KIND_START, KIND_CARRY, KIND_EMPTY, KIND_END = 0, 1, 2, 3
@@ -183,16 +183,10 @@ class ArcModel:
         return x
 
     def components(self, x: np.ndarray, threshold: float = 0.5) -> list[np.ndarray]:
-        """Node sets of the weakly connected parts of the support of x that miss start and end."""
+        """Node sets of the weakly connected parts of the support of x that hold an item but miss start and end."""
         on = x > threshold
-        _, labels = flows.components(self.n_nodes, self.tail[on], self.head[on])
-        bad = []
-        n = self.problem.n_items
-        for lab in np.unique(labels[:n]):
-            if lab == labels[self.start_node] or lab == labels[self.end_node]:
-                continue
-            bad.append(labels == lab)
-        return bad
+        return support_parts(self.n_nodes, self.tail[on], self.head[on], (self.start_node, self.end_node),
+                             members=self.problem.n_items)
 
     def x_to_tour(self, x: np.ndarray) -> Tour | None:
         """Follow the arcs from start; None when x is not one path through every item."""
@@ -213,89 +207,11 @@ class ArcModel:
             return None
         return tuple(tour)
 
-    def separate_fractional(self, x: np.ndarray, tol: float = 1e-6, max_cuts: int = 200) -> list[np.ndarray]:
-        """Violated subtour cuts for a fractional x: parts of the support, then exact min cuts start -> item."""
+    def separate(self, x: np.ndarray, tol: float = 1e-6, max_cuts: int = 200, mincut: bool = True) -> list[np.ndarray]:
+        """Violated subtour cuts for x: parts of the support, then (with `mincut`) exact min cuts start -> item."""
         sets = self.components(x, threshold=tol)
-        if sets:
+        if sets or not mincut:
             return sets[:max_cuts]
-        n = self.problem.n_items
-        on = np.flatnonzero(x > tol)
-        flow_graph = _FlowGraph(self.n_nodes, self.tail[on], self.head[on], x[on])
-        found: list[np.ndarray] = []
-        keys: set[bytes] = set()
-        for t in range(n):
-            value, side = flow_graph.min_cut(self.start_node, t)
-            if value >= 1.0 - 1e-6:
-                continue
-            key = np.packbits(side).tobytes()
-            if key in keys:
-                continue
-            keys.add(key)
-            found.append(side)
-            if len(found) >= max_cuts:
-                break
-        return found
-
-
-class _FlowGraph:
-    """A small residual graph for repeated s-t max flows on the support of an LP answer."""
-
-    def __init__(self, n_nodes: int, tail: np.ndarray, head: np.ndarray, cap: np.ndarray) -> None:
-        self.n = n_nodes
-        self.adj: list[list[int]] = [[] for _ in range(n_nodes)]
-        self.to: list[int] = []
-        self.cap0: list[float] = []
-        for a, b, c in zip(tail.tolist(), head.tolist(), cap.tolist(), strict=True):
-            self.adj[a].append(len(self.to))
-            self.to.append(b)
-            self.cap0.append(c)
-            self.adj[b].append(len(self.to))
-            self.to.append(a)
-            self.cap0.append(0.0)
-
-    def min_cut(self, s: int, t: int) -> tuple[float, np.ndarray]:
-        """Max-flow value s -> t and the smallest sink side (nodes that reach t in the residual graph)."""
-        cap = list(self.cap0)
-        to, adj = self.to, self.adj
-        total = 0.0
-        for _ in range(4 * len(to) + 10):
-            prev = [-1] * self.n
-            prev[s] = -2
-            queue = [s]
-            for u in queue:
-                if u == t:
-                    break
-                for e in adj[u]:
-                    v = to[e]
-                    if prev[v] == -1 and cap[e] > 1e-9:
-                        prev[v] = e
-                        queue.append(v)
-            if prev[t] == -1:
-                break
-            push = np.inf
-            v = t
-            while v != s:
-                e = prev[v]
-                push = min(push, cap[e])
-                v = to[e ^ 1]
-            v = t
-            while v != s:
-                e = prev[v]
-                cap[e] -= push
-                cap[e ^ 1] += push
-                v = to[e ^ 1]
-            total += push
-            if total >= 1.0 - 1e-6:
-                return total, np.zeros(0, dtype=bool)
-        side = np.zeros(self.n, dtype=bool)
-        side[t] = True
-        stack = [t]
-        while stack:
-            v = stack.pop()
-            for e in adj[v]:
-                u = to[e]
-                # residual arc u -> v exists when the paired arc e^1 (u -> v) has capacity left
-                if not side[u] and cap[e ^ 1] > 1e-9:
-                    side[u] = True
-                    stack.append(u)
-        return total, side
+        on = x > tol
+        return min_cut_sets(self.n_nodes, self.tail[on], self.head[on], x[on], self.start_node, 1.0 - 1e-6, max_cuts,
+                            directed=True, sinks=self.problem.n_items)

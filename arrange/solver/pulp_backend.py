@@ -1,6 +1,6 @@
 """The arc model through PuLP, so that CBC (bundled), HiGHS or a commercial solver can be chosen by name.
 
-Same loop as the highspy backend: LP cut rounds, then integer solves with subtour cuts. PuLP
+LP cut rounds, then integer solves with subtour cuts, each restarted after the cuts of its answer. PuLP
 reports no bound for most solvers and its HiGHS interface calls a time-limit stop "Optimal", so a
 solve counts as proven only when the solver says optimal AND it finished well inside its time limit.
 """
@@ -15,9 +15,10 @@ import pulp
 
 from arrange.problem import Problem
 from arrange.solver.check import check
-from arrange.solver.mip import CutLoopResult
 from arrange.solver.model import ArcModel, simple_bound
-from arrange.solver.types import SolveParams, SolverError, Tour
+from arrange.solver.params import SolveParams
+from arrange.solver.stats import ArcStats
+from arrange.solver.types import ExactResult, SolverError, Tour
 
 ALIASES = {
     "CBC": "PULP_CBC_CMD",
@@ -45,9 +46,9 @@ def available_solvers() -> list[str]:
 
 
 def _make_solver(params: SolveParams, mip: bool, time_limit: float | None) -> pulp.LpSolver:
-    cls = solver_class_name(params.solver)
+    cls = solver_class_name(params.pulp.solver)
     if cls not in pulp.listSolvers():
-        raise SolverError(f"solver: PuLP does not know a solver named {params.solver!r} "
+        raise SolverError(f"solver: PuLP does not know a solver named {params.pulp.solver!r} "
                           f"(available here: {', '.join(available_solvers())})")
     kwargs: dict[str, object] = {"msg": bool(params.verbose), "mip": mip}
     if time_limit is not None:
@@ -59,7 +60,7 @@ def _make_solver(params: SolveParams, mip: bool, time_limit: float | None) -> pu
         kwargs["threads"] = int(params.threads)
     solver = pulp.getSolver(cls, **kwargs)
     if not solver.available():
-        raise SolverError(f"solver: {params.solver!r} is not installed or not licensed here "
+        raise SolverError(f"solver: {params.pulp.solver!r} is not installed or not licensed here "
                           f"(available: {', '.join(available_solvers())})")
     return solver
 
@@ -69,10 +70,9 @@ def solve_arc_model(
     params: SolveParams,
     incumbent: Tour | None,
     deadline: float | None,
-    max_lp_rounds: int = 50,
-    max_mip_rounds: int = 200,
-) -> CutLoopResult:
-    """Solve the arc model with the PuLP solver `params.solver` (CBC by default)."""
+) -> ExactResult:
+    """Solve the arc model with the PuLP solver `params.pulp.solver` (CBC by default)."""
+    max_lp_rounds, max_mip_rounds = params.arcs.max_lp_rounds, params.arcs.max_mip_rounds
     model = ArcModel(problem)
     lp = pulp.LpProblem(problem.name or "arrange", pulp.LpMinimize)
     x = [lp.add_variable(f"x{k}", 0, 1, cat=pulp.LpContinuous) for k in range(model.n_arcs)]
@@ -94,13 +94,13 @@ def solve_arc_model(
         a, b = rows.starts[r], ends[r]
         add_row(rows.index[a:b], rows.value[a:b], rows.lower[r], rows.upper[r])
 
-    stats = {"arcs": float(model.n_arcs), "cuts": 0.0, "lp_rounds": 0.0, "mip_solves": 0.0}
+    count = {"cuts": 0, "lp_rounds": 0, "mip_solves": 0}
 
     def add_cuts(sets: list[np.ndarray]) -> None:
         for s in sets:
             idx, val, lo, hi = model.cut_row(s)
             add_row(np.asarray(idx), np.asarray(val), lo, hi)
-        stats["cuts"] += len(sets)
+        count["cuts"] += len(sets)
 
     def remaining() -> float | None:
         return None if deadline is None else deadline - time.perf_counter()
@@ -118,9 +118,9 @@ def solve_arc_model(
         lp.solve(_make_solver(params, mip=False, time_limit=left))
         if lp.status != pulp.LpStatusOptimal:
             break
-        stats["lp_rounds"] += 1
+        count["lp_rounds"] += 1
         bound = max(bound, float(pulp.value(lp.objective)))
-        sets = model.separate_fractional(values())
+        sets = model.separate(values())
         if not sets:
             break
         add_cuts(sets)
@@ -137,7 +137,7 @@ def solve_arc_model(
         t0 = time.perf_counter()
         lp.solve(_make_solver(params, mip=True, time_limit=left))
         took = time.perf_counter() - t0
-        stats["mip_solves"] += 1
+        count["mip_solves"] += 1
         if lp.status == pulp.LpStatusInfeasible:
             message = "the model is infeasible"
             break
@@ -169,4 +169,5 @@ def solve_arc_model(
         message = f"no single tour after {max_mip_rounds} cut rounds"
     if best_tour is not None:
         bound = min(bound, best_cost)
-    return CutLoopResult(best_tour, best_cost, bound, proven, message, stats)
+    stats = ArcStats(model.n_arcs, count["cuts"], count["lp_rounds"], mip_solves=count["mip_solves"])
+    return ExactResult(best_tour, best_cost, bound, proven, message, stats)

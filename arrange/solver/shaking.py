@@ -20,6 +20,7 @@ from scipy.optimize import linear_sum_assignment, linprog
 
 from arrange.problem import Problem
 from arrange.solver.greedy import greedy_tour
+from arrange.solver.stats import ShakingStats
 from arrange.solver.types import Move, SolverError, Tour
 
 BIG = 1e9
@@ -61,13 +62,13 @@ def _orders(groups: list[np.ndarray]) -> Iterator[np.ndarray]:
 
 def shaking_tour(
     problem: Problem, max_orders: int = 2_000_000, prune: bool = False
-) -> tuple[Tour, float, dict[str, float]]:
+) -> tuple[Tour, float, ShakingStats]:
     """The optimal tour by enumerating section-respecting orders; refuses more than `max_orders` orders."""
     count = order_count(problem)
     if count > max_orders:
         raise SolverError(
             f"shaking: {count:,} section-respecting item orders exceed the limit of {max_orders:,}; "
-            "raise it with --max-orders (or SolveParams.max_orders) or use --method mip"
+            "raise it with --max-orders (or ShakingParams.max_orders) or use --method mip"
         )
     costs = _Costs(problem)
     if prune:
@@ -80,7 +81,7 @@ def shaking_tour(
             best_cost, best_order, best_cols = c, order, cols
     assert best_order is not None and best_cols is not None
     tour = tuple(Move(int(i), int(p)) for i, p in zip(best_order, best_cols, strict=True))
-    return tour, best_cost, {"orders": float(count), "assignments": float(count)}
+    return tour, best_cost, ShakingStats(count, count)
 
 
 def _prices(costs: _Costs, succ_min: np.ndarray) -> np.ndarray:
@@ -100,7 +101,7 @@ def _prices(costs: _Costs, succ_min: np.ndarray) -> np.ndarray:
     return np.maximum(0.0, -np.asarray(res.ineqlin.marginals))
 
 
-def _pruned(problem: Problem, costs: _Costs, count: int) -> tuple[Tour, float, dict[str, float]]:
+def _pruned(problem: Problem, costs: _Costs, count: int) -> tuple[Tour, float, ShakingStats]:
     n = costs.n
     rank = costs.rank
     last_rank = int(rank.max())
@@ -165,7 +166,7 @@ def _pruned(problem: Problem, costs: _Costs, count: int) -> tuple[Tour, float, d
 
     dfs(0, set(groups[0]), 0.0, float(r.sum()))
     tour = tuple(Move(int(i), int(p)) for i, p in zip(best_order, best_cols, strict=True))
-    return tour, best_cost, {"orders": float(count), "assignments": float(assignments), "nodes": float(nodes)}
+    return tour, best_cost, ShakingStats(count, assignments, nodes)
 
 
 def _order_rows(costs: _Costs, order: np.ndarray) -> np.ndarray:

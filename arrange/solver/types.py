@@ -1,4 +1,4 @@
-"""The solver's boundary types: a tour, the parameters of a solve, and its outcome."""
+"""The solver's boundary types: a tour and the outcome of a solve (its parameters are in `params`)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,11 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from arrange.solver.params import METHODS, SolveParams
+from arrange.solver.stats import SolveStats
+
 Status = Literal["optimal", "feasible", "infeasible", "error"]
-METHODS = ("mip", "pulp", "shaking", "greedy", "bruteforce", "heuristic")
+__all__ = ["METHODS", "ExactResult", "Move", "Solution", "SolveParams", "SolverError", "Status", "Tour", "as_tour"]
 
 
 @dataclass(frozen=True)
@@ -40,39 +43,6 @@ def as_tour(pairs: Any) -> Tour:
 
 
 @dataclass(frozen=True)
-class SolveParams:
-    """Tunables of one solve; every method reads the ones that concern it."""
-
-    method: str = "mip"
-    time_limit: float | None = None
-    rel_gap: float = 0.0
-    threads: int = 1
-    seed: int = 0
-    verbose: bool = False
-    solver: str = "CBC"  # pulp backend: a PuLP solver name (CBC, HiGHS, GUROBI, CPLEX, ...)
-    max_orders: int = 2_000_000  # shaking: refuse problems with more section-respecting orders
-    prune: bool = False  # shaking: skip orders by a lower bound instead of enumerating all
-    warm_start: bool = True  # mip: start from a heuristic tour
-    buffer_uses: int | None = None  # rearrangement mip: items a placeholder may hold in passing (None: by size)
-
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"method: unknown method {self.method!r} (choose from {', '.join(METHODS)})")
-        if self.time_limit is not None and not (self.time_limit > 0 and math.isfinite(self.time_limit)):
-            raise ValueError(f"time_limit: expected a positive number of seconds, got {self.time_limit!r}")
-        if not (0.0 <= self.rel_gap < 1.0):
-            raise ValueError(f"rel_gap: expected 0 <= rel_gap < 1, got {self.rel_gap!r}")
-        if self.threads < 1:
-            raise ValueError(f"threads: expected at least 1, got {self.threads!r}")
-        if self.seed < 0:
-            raise ValueError(f"seed: expected a non-negative integer, got {self.seed!r}")
-        if self.max_orders < 1:
-            raise ValueError(f"max_orders: expected at least 1, got {self.max_orders!r}")
-        if self.buffer_uses is not None and self.buffer_uses < 0:
-            raise ValueError(f"buffer_uses: expected a non-negative integer, got {self.buffer_uses!r}")
-
-
-@dataclass(frozen=True)
 class Solution:
     """What a solve found. `cost` is always recomputed by `check` from the problem."""
 
@@ -83,7 +53,7 @@ class Solution:
     seconds: float
     method: str
     message: str = ""
-    stats: dict[str, float] = field(default_factory=dict, compare=False)
+    stats: SolveStats | None = field(default=None, compare=False)
 
     @property
     def gap(self) -> float:
@@ -116,6 +86,19 @@ class Solution:
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict())
+
+
+@dataclass(frozen=True)
+class ExactResult:
+    """What an exact method produced, before `solve` checks it: the best tour (None: none found), its cost, the
+    proven bound, whether the tour is proven optimal, why the search ended otherwise, and its statistics."""
+
+    tour: Tour | None
+    cost: float
+    bound: float
+    proven: bool
+    message: str
+    stats: SolveStats
 
 
 class SolverError(RuntimeError):
