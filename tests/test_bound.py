@@ -190,32 +190,40 @@ def test_past_deadline_falls_back_to_the_simple_bound() -> None:
     assert lb.bound <= opt.cost + 1e-9
 
 
-def test_dual_bound_matches_the_lp_optimum_on_random_lps() -> None:
-    """The bound recomputed from HiGHS's duals equals the LP optimum (to the LP tolerances), never above it."""
+def test_exact_dual_bound_matches_the_lp_optimum_on_random_lps() -> None:
+    """The bound recomputed from HiGHS's duals (`highs.ColumnMatrix`) equals the LP optimum (to the LP
+    tolerances), never above it, on rows of every kind (<=, >=, =); and stays valid under other duals."""
     import highspy
 
-    from arrange.solver.highs import dual_bound, new_highs
+    from arrange.solver.highs import ColumnMatrix, new_highs
 
     rng = np.random.default_rng(11)
     solved = 0
     for _ in range(30):
         n, m = int(rng.integers(3, 25)), int(rng.integers(1, 12))
         h = new_highs()
-        h.setOptionValue("output_flag", False)
+        cost = rng.uniform(-1.0, 1.0, n)
         h.addVars(n, np.zeros(n), np.ones(n))
-        h.changeColsCost(n, np.arange(n, dtype=np.int32), rng.uniform(-1.0, 1.0, n))
-        for _ in range(m):
+        h.changeColsCost(n, np.arange(n, dtype=np.int32), cost)
+        matrix = ColumnMatrix()
+        matrix.add(cost=cost)
+        for r in range(m):
             idx = np.sort(rng.choice(n, int(rng.integers(1, n + 1)), replace=False)).astype(np.int32)
             coef = rng.uniform(-1.0, 1.0, len(idx))
             kind, rhs = int(rng.integers(3)), float(rng.uniform(-0.5, 0.5))
             lo = rhs if kind in (0, 2) else -highspy.kHighsInf
             hi = rhs if kind in (1, 2) else highspy.kHighsInf
             h.addRow(lo, hi, len(idx), idx, coef)
+            matrix.add(lower=np.array([lo]), upper=np.array([hi]), rows=np.full(len(idx), r), cols=idx, values=coef)
         h.run()
         if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             continue
         obj = h.getInfo().objective_function_value
-        assert dual_bound(h) == pytest.approx(obj, abs=1e-6)
-        assert dual_bound(h) <= obj + 1e-6
+        y = np.asarray(h.getSolution().row_dual)
+        value, rc = matrix.bound(y, np.zeros(n), np.ones(n))
+        assert value == pytest.approx(obj, abs=1e-6)
+        assert value <= obj + 1e-6
+        np.testing.assert_allclose(rc, np.asarray(h.getSolution().col_dual), atol=1e-7)
+        assert matrix.bound(y + rng.normal(0.0, 0.3, m), np.zeros(n), np.ones(n))[0] <= obj + 1e-6
         solved += 1
     assert solved >= 10

@@ -1,5 +1,6 @@
 """HiGHS in one place: a quiet instance with the solver's settings, the time-left rule, rows in bulk, and the
-bound of exact duals that every LP bound of the solver rests on."""
+bound of exact duals that every LP bound of the solver rests on (`lagrangian`, over an LP kept in a
+`ColumnMatrix`)."""
 
 from __future__ import annotations
 
@@ -89,20 +90,6 @@ def lagrangian(col_cost: np.ndarray, col_start: np.ndarray, col_row: np.ndarray,
     if not np.all(np.isfinite(at[rc != 0])):
         return -math.inf, rc  # a column with an infinite bound on its cheaper side: no finite bound from these duals
     return value + float((rc * np.where(rc != 0, at, 0.0)).sum()), rc
-
-
-def dual_bound(h: highspy.Highs) -> float:
-    """`lagrangian` of the LP held in `h` under its current row duals and column bounds (plus its offset)."""
-    lp = h.getLp()
-    a = lp.a_matrix_
-    if a.format_ != highspy.MatrixFormat.kColwise:
-        raise ValueError("dual_bound: expected a column-wise constraint matrix")
-    value, _ = lagrangian(np.asarray(lp.col_cost_, dtype=float), np.asarray(a.start_, dtype=np.int64),
-                          np.asarray(a.index_, dtype=np.int64), np.asarray(a.value_, dtype=float),
-                          np.asarray(lp.row_lower_, dtype=float), np.asarray(lp.row_upper_, dtype=float),
-                          np.asarray(h.getSolution().row_dual, dtype=float), np.asarray(lp.col_lower_, dtype=float),
-                          np.asarray(lp.col_upper_, dtype=float))
-    return value + float(lp.offset_)
 
 
 class ColumnMatrix:

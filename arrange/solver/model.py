@@ -168,20 +168,6 @@ class ArcModel:
         return (arcs.tolist(), [1.0] * len(arcs), 1.0, np.inf)
 
     # --- solutions ---------------------------------------------------------
-    def tour_to_x(self, tour: Tour) -> np.ndarray:
-        """The 0/1 arc vector of a feasible tour."""
-        n = self.problem.n_items
-        rank = self.problem.item_section_rank
-        x = np.zeros(self.n_arcs)
-        prev = self.start_node
-        for mv in tour:
-            copy = n + self.copy_of[(mv.placeholder, int(rank[mv.item]))]
-            x[self.arc_index[(prev, mv.item)]] = 1.0
-            x[self.arc_index[(mv.item, copy)]] = 1.0
-            prev = copy
-        x[self.arc_index[(prev, self.end_node)]] = 1.0
-        return x
-
     def components(self, x: np.ndarray, threshold: float = 0.5) -> list[np.ndarray]:
         """Node sets of the weakly connected parts of the support of x that hold an item but miss start and end."""
         on = x > threshold
