@@ -7,6 +7,7 @@ of these a round uses (`Task.plan_problem`).
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -46,15 +47,12 @@ def problem_from_pieces(spec: SceneSpec, pieces: Pieces, section: int = 0, skip_
     placed_slots: set[int] = set()
     items: list[Piece] = []
     for p in pieces.pieces:
-        if p.type not in spec.kinds:
-            raise PerceptionError(f"cannot plan: perceived a {p.type!r} at ({p.xy[0]:.3f}, {p.xy[1]:.3f}) m, "
-                                  f"but scene {spec.name!r} has only {sorted(spec.kinds)}")
+        _require_kind(spec, p)
         k = slot_of(p.xy, p.z, slots)
         if skip_placed and k is not None and slots[k].type == p.type and k not in placed_slots:
             placed_slots.add(k)
             continue
-        if region is not None and not (region[0][0] <= p.xy[0] <= region[0][1]
-                                       and region[1][0] <= p.xy[1] <= region[1][1]):
+        if region is not None and not _inside(p.xy, region):
             continue
         items.append(p)
     free = [k for k in range(len(slots)) if k not in placed_slots]
@@ -94,17 +92,22 @@ def rearrangement_from_pieces(spec: SceneSpec, pieces: Pieces, pick_cost: float 
     held: dict[int, Piece] = {}
     items: list[Item] = []
     used: list[Piece] = []
-    for p in pieces.pieces:
-        if p.type not in spec.kinds:
-            raise PerceptionError(f"cannot plan: perceived a {p.type!r} at ({p.xy[0]:.3f}, {p.xy[1]:.3f}) m, "
-                                  f"but scene {spec.name!r} has only {sorted(spec.kinds)}")
-        k = slot_of(p.xy, p.z, slots)
+    spot = [slot_of(p.xy, p.z, slots) for p in pieces.pieces]
+    # two pieces read in one slot (one pushed against the other): the one nearer its centre holds it, the other
+    # stands free and must move
+    for p, k in zip(pieces.pieces, spot, strict=True):
+        if k is None:
+            continue
+        d = math.hypot(p.xy[0] - slots[k].pos[0], p.xy[1] - slots[k].pos[1])
+        rival = held.get(k)
+        if rival is None or d < math.hypot(rival.xy[0] - slots[k].pos[0], rival.xy[1] - slots[k].pos[1]):
+            held[k] = p
+    for p, k in zip(pieces.pieces, spot, strict=True):
+        _require_kind(spec, p)
+        if k is not None and held[k] is not p:
+            k = None
         if k is None and region is not None and not _inside(p.xy, region):
             continue
-        if k is not None and k in held:
-            raise PerceptionError(f"cannot plan: slot {slots[k].name} holds two pieces ({held[k].type} and {p.type})")
-        if k is not None:
-            held[k] = p
         items.append(Item((float(p.xy[0]), float(p.xy[1])), p.type, 0, k))
         used.append(p)
     if not items:
@@ -135,6 +138,12 @@ def rearrangement_from_pieces(spec: SceneSpec, pieces: Pieces, pick_cost: float 
     except ProblemError as e:
         raise PerceptionError(f"cannot plan: {e}") from None
     return PerceivedProblem(prob, tuple(used), tuple(keep), tuple(slots[k].name for k in sorted(held)), tuple(notes))
+
+
+def _require_kind(spec: SceneSpec, p: Piece) -> None:
+    if p.type not in spec.kinds:
+        raise PerceptionError(f"cannot plan: perceived a {p.type!r} at ({p.xy[0]:.3f}, {p.xy[1]:.3f}) m, "
+                              f"but scene {spec.name!r} has only {sorted(spec.kinds)}")
 
 
 def _inside(xy: tuple[float, float], region: Region) -> bool:
