@@ -32,7 +32,7 @@ from arrange.solver import Move, check
 from arrange.verify import round_m
 
 REPORT_FORMAT = "arrange-report/1"
-PACKAGES = ("arrange", "numpy", "scipy", "numba", "highspy", "pulp", "pybullet", "opencv-python-headless",
+PACKAGES = ("arrange", "numpy", "scipy", "highspy", "pulp", "pybullet", "opencv-python-headless",
             "chess", "matplotlib", "imageio", "imageio-ffmpeg")
 VIDEO_EVERY = 48  # simulation steps between video frames when no --frames interval is given (5 fps of sim time)
 

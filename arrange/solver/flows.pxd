@@ -2,12 +2,21 @@
 cimport cython
 from libc.stdint cimport int64_t
 
-@cython.locals(count=int64_t, t=int64_t, flow=double, qh=int64_t, qt=int64_t, a=int64_t, k=int64_t, b=int64_t,
-               push=double)
+@cython.locals(flow=double, qh=int64_t, qt=int64_t, a=int64_t, k=int64_t, b=int64_t, push=double)
+cdef double _augment(const int64_t[::1] indptr, const int64_t[::1] head, const int64_t[::1] rev, double[::1] res,
+                     int64_t s, int64_t t, double limit, int64_t[::1] parent, int64_t[::1] queue) noexcept
+
+@cython.locals(count=int64_t, t=int64_t, flow=double, qh=int64_t, qt=int64_t, a=int64_t, k=int64_t, b=int64_t)
 cpdef int64_t _cuts_kernel(int64_t n, const int64_t[::1] indptr, const int64_t[::1] head, const int64_t[::1] rev,
                            const double[::1] cap, int64_t src, double limit, int64_t max_cuts, bint smallest,
                            bint cover, cython.uchar[:, ::1] sides, double[::1] values, cython.uchar[::1] covered,
                            double[::1] res, int64_t[::1] parent, int64_t[::1] queue) noexcept
+
+@cython.locals(q=Py_ssize_t, a=int64_t)
+cpdef void _pairs_kernel(int64_t n, const int64_t[::1] indptr, const int64_t[::1] head, const int64_t[::1] rev,
+                         const double[::1] cap, const int64_t[::1] sources, const int64_t[::1] sinks,
+                         const double[::1] limits, double[::1] values, cython.uchar[:, ::1] sides, double[::1] res,
+                         int64_t[::1] parent, int64_t[::1] queue) noexcept
 
 @cython.locals(k=Py_ssize_t, a=int64_t, b=int64_t, count=int64_t, r=int64_t)
 cpdef int64_t _label_kernel(int64_t n, const int64_t[::1] u, const int64_t[::1] v, int64_t[::1] parent,

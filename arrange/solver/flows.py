@@ -1,9 +1,9 @@
-"""Minimum cuts from one source to every other node of a small undirected capacitated graph.
+"""Max flows and min cuts on small capacitated graphs, and connected parts.
 
-Used to separate subtour cuts: on an LP answer the flow from the start to any node is at most 2, so
-each max flow needs only a few augmenting paths (breadth-first, Edmonds-Karp). The kernel is a plain
-loop over arrays, compiled ahead of time with Cython at install (types in `flows.pxd`), ordinary Python
-otherwise (same results).
+Used to separate subtour cuts (from the start to every other node) and the rearrangement model's order cuts
+(between given pairs): on an LP answer the flows are small, so each needs only a few augmenting paths
+(breadth-first, Edmonds-Karp). The kernels are plain loops over arrays, compiled ahead of time with Cython at
+install (types in `flows.pxd`), ordinary Python otherwise (same results).
 """
 
 from __future__ import annotations
@@ -27,9 +27,46 @@ else:
     INFINITY = math.inf
 
 
+def _augment(indptr, head, rev, res, s, t, limit, parent, queue) -> float:  # type: ignore[no-untyped-def]
+    """Push flow s -> t along shortest augmenting paths in the residual capacities `res` until it reaches
+    `limit` or no path is left; the flow pushed. Below `limit`, parent[a] == -1 marks what s cannot reach."""
+    flow = 0.0
+    while True:
+        parent[:] = -1
+        parent[s] = -2
+        queue[0] = s
+        qh = 0
+        qt = 1
+        while qh < qt and parent[t] == -1:
+            a = queue[qh]
+            qh += 1
+            for k in range(indptr[a], indptr[a + 1]):
+                b = head[k]
+                if parent[b] == -1 and res[k] > 1e-12:
+                    parent[b] = k
+                    queue[qt] = b
+                    qt += 1
+        if parent[t] == -1 or flow >= limit:
+            return flow
+        push = INFINITY
+        b = t
+        while b != s:
+            k = parent[b]
+            if res[k] < push:
+                push = res[k]
+            b = head[rev[k]]
+        b = t
+        while b != s:
+            k = parent[b]
+            res[k] -= push
+            res[rev[k]] += push
+            b = head[rev[k]]
+        flow += push
+
+
 def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, smallest, cover, sides, values, covered, res,  # type: ignore[no-untyped-def]
                  parent, queue) -> int:
-    """Fill sides/values with the min cuts src -> t below `limit` (Edmonds-Karp per sink); their count. A sink
+    """Fill sides/values with the min cuts src -> t below `limit`, one max flow per sink; their count. A sink
     side is what the source cannot reach in the residual graph, or with `smallest` what reaches t there; with
     `cover`, the nodes of a side found are not tried as sinks again."""
     count = 0
@@ -37,38 +74,7 @@ def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, smallest, cove
         if covered[t]:
             continue
         res[:] = cap
-        flow = 0.0
-        while True:
-            parent[:] = -1
-            parent[src] = -2
-            queue[0] = src
-            qh = 0
-            qt = 1
-            while qh < qt and parent[t] == -1:
-                a = queue[qh]
-                qh += 1
-                for k in range(indptr[a], indptr[a + 1]):
-                    b = head[k]
-                    if parent[b] == -1 and res[k] > 1e-12:
-                        parent[b] = k
-                        queue[qt] = b
-                        qt += 1
-            if parent[t] == -1 or flow >= limit:
-                break
-            push = INFINITY
-            b = t
-            while b != src:
-                k = parent[b]
-                if res[k] < push:
-                    push = res[k]
-                b = head[rev[k]]
-            b = t
-            while b != src:
-                k = parent[b]
-                res[k] -= push
-                res[rev[k]] += push
-                b = head[rev[k]]
-            flow += push
+        flow = _augment(indptr, head, rev, res, src, t, limit, parent, queue)
         if flow < limit:
             if smallest:
                 for a in range(n):
@@ -101,6 +107,48 @@ def _cuts_kernel(n, indptr, head, rev, cap, src, limit, max_cuts, smallest, cove
     return count
 
 
+def _pairs_kernel(n, indptr, head, rev, cap, sources, sinks, limits, values, sides, res, parent, queue) -> None:  # type: ignore[no-untyped-def]
+    """For each query k: the max flow sources[k] -> sinks[k] (stopped at limits[k]) into values[k], and below
+    the limit the sink side of a min cut (what the source cannot reach) into sides[k]."""
+    for q in range(len(sources)):
+        res[:] = cap
+        values[q] = _augment(indptr, head, rev, res, sources[q], sinks[q], limits[q], parent, queue)
+        if values[q] < limits[q]:
+            for a in range(n):
+                sides[q, a] = parent[a] == -1
+
+
+def _residual(n: int, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Arcs a -> b of capacity c, each with its reverse (parallel arcs merged), as sorted adjacency arrays:
+    (indptr, head, rev, cap), rev[k] the position of arc k's reverse."""
+    key = a * n + b
+    uniq, inv = np.unique(key, return_inverse=True)
+    cap = np.bincount(inv, weights=c, minlength=len(uniq)).astype(float)  # float even with no arc
+    tail = uniq // n
+    head = uniq % n
+    rev = np.searchsorted(uniq, head * n + tail)
+    indptr = np.searchsorted(tail, np.arange(n + 1)).astype(np.int64)
+    return indptr, head.astype(np.int64), rev.astype(np.int64), cap
+
+
+def max_flows(n: int, tail: np.ndarray, head: np.ndarray, cap: np.ndarray, sources: np.ndarray,
+              sinks: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Directed max flows on arcs tail -> head, one per query k: the flow sources[k] -> sinks[k] (stopped once it
+    reaches limits[k]) and, when below the limit, the sink side of a min cut (bool row over nodes)."""
+    keep = tail != head
+    m = int(keep.sum())
+    a = np.concatenate([tail[keep], head[keep]]).astype(np.int64)
+    b = np.concatenate([head[keep], tail[keep]]).astype(np.int64)
+    indptr, hd, rev, c = _residual(n, a, b, np.concatenate([cap[keep], np.zeros(m)]).astype(float))
+    q = len(sources)
+    values = np.zeros(q)
+    sides = np.zeros((q, n), dtype=np.bool_)
+    _pairs_kernel(int(n), indptr, hd, rev, c, np.ascontiguousarray(sources, dtype=np.int64),
+                  np.ascontiguousarray(sinks, dtype=np.int64), np.ascontiguousarray(limits, dtype=float), values,
+                  sides, np.empty(len(c)), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
+    return values, sides
+
+
 def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: int, limit: float,
                     max_cuts: int, directed: bool = False, skip: np.ndarray | None = None,
                     smallest: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -117,20 +165,14 @@ def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: in
     a = np.concatenate([u[keep], v[keep]]).astype(np.int64)
     b = np.concatenate([v[keep], u[keep]]).astype(np.int64)
     c = np.concatenate([w[keep], np.zeros(int(keep.sum())) if directed else w[keep]]).astype(float)
-    key = a * n + b
-    uniq, inv = np.unique(key, return_inverse=True)
-    cap = np.bincount(inv, weights=c, minlength=len(uniq))
-    tail = uniq // n
-    head = uniq % n
-    rev = np.searchsorted(uniq, head * n + tail)
-    indptr = np.searchsorted(tail, np.arange(n + 1)).astype(np.int64)
+    indptr, head, rev, cap = _residual(n, a, b, c)
     sides = np.zeros((max_cuts, n), dtype=np.bool_)
     values = np.zeros(max_cuts)
     covered = np.zeros(n, dtype=np.bool_) if skip is None else np.array(skip, dtype=np.bool_)
     covered[src] = True
-    count = _cuts_kernel(n, indptr, head.astype(np.int64), rev.astype(np.int64), cap, int(src), float(limit),
-                         int(max_cuts), bool(smallest), not smallest, sides, values, covered, np.empty(len(cap)),
-                         np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
+    count = _cuts_kernel(n, indptr, head, rev, cap, int(src), float(limit), int(max_cuts), bool(smallest),
+                         not smallest, sides, values, covered, np.empty(len(cap)), np.empty(n, dtype=np.int64),
+                         np.empty(n, dtype=np.int64))
     return sides[:count], values[:count]
 
 

@@ -24,7 +24,7 @@ from arrange.solver.params import SolveParams
 from arrange.solver.stats import ArcStats, BranchStats
 from arrange.solver.types import ExactResult, Tour
 
-__all__ = ["ArcLP", "new_highs", "solve_arc_model", "time_left"]  # new_highs, time_left: for older callers
+__all__ = ["ArcLP", "solve_arc_model"]
 
 EPS_REL = 1e-10  # a bound within this share of the incumbent proves it
 

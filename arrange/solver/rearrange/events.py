@@ -353,7 +353,7 @@ class EventModel:
     # --- separation --------------------------------------------------------------------------------------
     def separate(self, x: np.ndarray, tol: float = 1e-6, max_cuts: int = 400) -> list[CutRow]:
         """Violated subtour and order cuts of the column vector x (arcs then visits), by max flow."""
-        from arrange.solver.rearrange.maxflow import max_flows
+        from arrange.solver.flows import max_flows
 
         na = self.n_arcs
         xa = x[:na]

@@ -16,11 +16,10 @@ import highspy
 import numpy as np
 
 from arrange.solver.check import check
-from arrange.solver.mip import new_highs, time_left
+from arrange.solver.highs import MS, new_highs, time_left
 from arrange.solver.rearrange.events import EventModel
 from arrange.solver.types import SolveParams, Tour
 
-MS = highspy.HighsModelStatus
 TOL = 1e-9
 
 
@@ -43,14 +42,7 @@ class _Solver:
     def __init__(self, model: EventModel, params: SolveParams, extra_rows: list[tuple[list[int], list[float],
                  float, float]] | None = None, mtz: bool = False) -> None:
         self.model = model
-        h = new_highs()
-        h.setOptionValue("output_flag", bool(params.verbose))
-        h.setOptionValue("threads", int(params.threads))
-        h.setOptionValue("random_seed", int(params.seed))
-        h.setOptionValue("mip_rel_gap", float(params.rel_gap))
-        h.setOptionValue("mip_abs_gap", 0.0 if params.rel_gap == 0.0 else 1e-6)
-        # a starting solution with presolve on once gave a wrong "optimal" (see the design notes)
-        h.setOptionValue("presolve", "off")
+        h = new_highs(params)
         na, nv = model.n_arcs, model.n_vis
         lo = np.concatenate([np.zeros(na), model.vis_lower])
         hi = np.concatenate([np.ones(na), model.vis_upper])

@@ -1,0 +1,45 @@
+"""The max-flow kernels against scipy's maximum flow and the cut values they return."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import maximum_flow
+
+from arrange.solver.flows import max_flows
+
+
+def _scipy_flow(n: int, tail: np.ndarray, head: np.ndarray, cap: np.ndarray, s: int, t: int) -> int:
+    m = csr_matrix((cap.astype(np.int32), (tail, head)), shape=(n, n))
+    m.sum_duplicates()
+    return int(maximum_flow(m, s, t).flow_value)
+
+
+def test_max_flows_match_scipy_and_their_cuts():
+    """On random directed graphs every pair's flow equals scipy's, and the cut returned carries exactly it."""
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        n = int(rng.integers(3, 20))
+        k = int(rng.integers(1, 60))
+        tail, head = rng.integers(0, n, k), rng.integers(0, n, k)
+        keep = tail != head
+        tail, head = tail[keep], head[keep]
+        cap = rng.integers(0, 5, len(tail)).astype(float)
+        src = rng.integers(0, n, 6)
+        dst = (src + rng.integers(1, n, 6)) % n
+        values, sides = max_flows(n, tail, head, cap, src, dst, np.full(6, np.inf))
+        for q in range(6):
+            assert values[q] == _scipy_flow(n, tail, head, cap, int(src[q]), int(dst[q]))
+            side = sides[q]
+            assert side[dst[q]] and not side[src[q]]
+            entering = cap[~side[tail] & side[head]].sum()
+            assert entering == values[q]
+
+
+def test_max_flows_stop_at_their_limit():
+    """A pair whose flow reaches its limit stops there (the separation asks only whether a cut is violated)."""
+    tail = np.array([0, 0, 1, 2])
+    head = np.array([1, 2, 3, 3])
+    cap = np.array([1.0, 1.0, 1.0, 1.0])
+    values, _ = max_flows(4, tail, head, cap, np.array([0, 0]), np.array([3, 3]), np.array([1.0, 5.0]))
+    assert values[0] >= 1.0 and values[1] == 2.0
