@@ -262,6 +262,29 @@ def test_time_limit_gives_feasible_with_bound():
     assert sol.bound < sol.cost and 0 < sol.gap < 1
 
 
+def test_stopped_before_any_lp_still_has_a_finite_bound():
+    """With no time for the model's first LP, the answer is still feasible with a finite bound below the cost."""
+    from arrange.datasets import path
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+
+    fin = final_placement(path("rearrange", "games", "evergreen_1852.pgn"))
+    p = rearrangement_problem(fin, START_PLACEMENT, 0.1, "evergreen_reset").problem
+    sol = solve(p, SolveParams(method="mip", time_limit=0.01))
+    assert sol.status == "feasible" and check(p, sol.tour).feasible
+    assert math.isfinite(sol.bound) and 0 < sol.bound < sol.cost and 0 < sol.gap < 1
+
+
+def test_simple_bound_never_exceeds_an_optimum(data_dir: Path):
+    """The bound known before search is at most every reference optimum of the tiny set."""
+    from arrange.solver.rearrange.layout import Layout
+
+    for f in sorted((data_dir / "rearrange" / "tiny").glob("*.json")):
+        p = load(f)
+        sol = solve(p, SolveParams(method="bruteforce"))
+        if sol.tour is not None:
+            assert Layout(p).simple_bound() <= sol.cost + 1e-9, f.name
+
+
 # --- the command line --------------------------------------------------------------------------------------
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

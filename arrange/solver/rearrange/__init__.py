@@ -123,6 +123,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
     tour = start_plan(layout, budget)
     model = EventModel(layout, buffer_uses(layout.problem, params))
     bound, stats = root_bound(model, params, deadline)
+    bound = max(bound, layout.simple_bound())
     if tour is None:
         # the greedy's assignment left a cycle without a buffer: ask the model for any plan in the time left
         from arrange.solver.rearrange.mip import solve_events
@@ -155,4 +156,4 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
         return _Answer(None, "error", res.bound, res.message or "no plan found", stats)
     if res.proven:
         return _Answer(res.tour, "optimal", res.bound, f"optimal over plans in which {scope}", stats)
-    return _Answer(res.tour, "feasible", res.bound, res.message, stats)
+    return _Answer(res.tour, "feasible", max(res.bound, layout.simple_bound()), res.message, stats)

@@ -102,6 +102,20 @@ class Layout:
     def free_spots_at_start(self) -> int:
         return int((self.occupant < 0).sum())
 
+    def simple_bound(self) -> float:
+        """A bound every plan meets, known before any search: each item that may not stay is carried at least
+        once, from its `pos` to its nearest other placeholder, for `pick_cost` each; the arm reaches some item
+        from the start and ends from some placeholder."""
+        must = np.flatnonzero(~self.can_stay)
+        if len(must) == 0:
+            return 0.0
+        d = self.d_pi[:, must].copy()
+        own = self.start_spot[must]
+        on_spot = own >= 0
+        d[own[on_spot], np.flatnonzero(on_spot)] = np.inf
+        p = self.problem
+        return float(len(must) * p.pick_cost + d.min(axis=0).sum() + p.d_start_item.min() + p.d_place_end.min())
+
 
 def _end_matching_exists(may_end: np.ndarray, fill: np.ndarray) -> bool:
     """An assignment of every item to a distinct placeholder it may end on that covers every fill spot (a
