@@ -489,13 +489,9 @@ def place_kick(seq, pos, X, tid, tplace, tstart, st, fc, queue, inq) -> bool:  #
         fc[0] += _around(X, seq, i) - old
     else:
         old = _around(X, seq, i) + _around(X, seq, j)
-        if abs(i - j) == 2:  # neighbouring pairs share one edge; count it once
-            old -= dist(X, seq[min(i, j)], seq[min(i, j) + 1])
         seq[i], seq[j] = q, a
         pos[q], pos[a] = i, j
         new = _around(X, seq, i) + _around(X, seq, j)
-        if abs(i - j) == 2:
-            new -= dist(X, seq[min(i, j)], seq[min(i, j) + 1])
         fc[0] += new - old
         push(seq[j - 1], queue, inq, st)
         push(seq[j + 1], queue, inq, st)
