@@ -1,6 +1,7 @@
 """Rearrangement benchmark, solver part: tiny references, mip against brute force, 32-piece chess from real games.
 
     .venv/bin/python benchmarks/rearrange.py --part solver [--time-limit 5] [--pick-cost 0.1] [--random 300]
+    .venv/bin/python benchmarks/rearrange.py --part demo [--seeds 3] [--resort-seeds 10] [--games N] [--workers 2]
 
 Sections: (1) the 42 tiny references by mip and brute force; (2) mip against brute force on random tiny
 boards, trays and swaps; (3) chess: every game of data/rearrange/games reset to the start and set up from the
@@ -194,8 +195,15 @@ def part_time_limit(lines: list[str], pick_cost: float) -> None:
 
 
 def main() -> int:
+    if "--part" in sys.argv and sys.argv[sys.argv.index("--part") + 1:][:1] == ["demo"]:
+        import rearrange_demos
+
+        rest = sys.argv[sys.argv.index("--part") + 2:]
+        return int(rearrange_demos.main(rest[1:] if rest[:1] == ["--"] else rest))
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--part", choices=("solver",), default="solver", help="which part to run (the demo part: later)")
+    ap.add_argument("--part", choices=("solver", "demo"), default="solver",
+                    help="solver: the tables of benchmarks/rearrange.md; demo: the end-to-end demos "
+                         "(benchmarks/rearrange_demos.py, its options after --)")
     ap.add_argument("--time-limit", type=float, default=5.0, help="seconds per chess solve (default 5)")
     ap.add_argument("--pick-cost", type=float, default=0.1, help="pick_cost of the chess instances, m (default 0.1)")
     ap.add_argument("--random", type=int, default=300, help="random tiny instances against brute force")

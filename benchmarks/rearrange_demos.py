@@ -163,9 +163,12 @@ def main(argv: list[str] | None = None) -> int:
             runs.append(r)
             print(f"{r.name} seed {r.seed}: correct {r.correct}, {r.wall:.1f} s, {r.moves} moves, "
                   f"{r.buffer_moves} buffer, {r.status}", flush=True)
-    text = table(runs, time.perf_counter() - t0, args.workers)
-    write_text_atomic(Path(args.out), text)
-    write_text_atomic(Path(args.out).with_suffix(".json"), json.dumps([asdict(r) for r in runs], indent=0))
+            # the table so far after every run, so that a stopped benchmark keeps what it measured
+            text = table(runs, time.perf_counter() - t0, args.workers)
+            if len(runs) < len(todo):
+                text += f"\nPartial: {len(runs)} of {len(todo)} runs so far.\n"
+            write_text_atomic(Path(args.out), text)
+            write_text_atomic(Path(args.out).with_suffix(".json"), json.dumps([asdict(r) for r in runs], indent=0))
     print(text)
     return 0 if all(r.correct for r in runs) else 1
 
