@@ -58,8 +58,7 @@ def make_rows(rows: list[tuple[list[int], list[float], float, float]]) -> Rows:
 def simple_bound(problem: Problem) -> float:
     """A bound that needs no LP: every item is entered once and carried once, and the tour ends once."""
     dip = np.where(problem.compatible, problem.d_item_place, np.inf)
-    d_pi = np.sqrt(((problem.place_xy[:, None, :] - problem.item_xy[None, :, :]) ** 2).sum(axis=2))
-    enter = np.minimum(problem.d_start_item, d_pi.min(axis=0))
+    enter = np.minimum(problem.d_start_item, problem.d_item_place.min(axis=1))
     return float(dip.min(axis=1).sum() + enter.sum() + problem.d_place_end.min())
 
 
