@@ -87,7 +87,8 @@ def _ask(w: subprocess.Popen[str], job: str) -> dict:
 def table(rows: list[tuple[str, dict, dict]], base: Path, head: Path, wall: float) -> str:
     lines = ["# Two checkouts side by side", "",
              f"base `{base}`, head `{head}`; every instance solved by both "
-             "(`solve(problem, SolveParams(method='mip'))`), in turn, the order swapped each instance. Machine: {platform.machine()}, Python "
+             "(`solve(problem, SolveParams(method='mip'))`), in turn, the order swapped each instance. "
+             f"Machine: {platform.machine()}, Python "
              f"{platform.python_version()}, 2 shared cores; {wall:.0f} s in all.", "",
              "| set | instances | proven base / head | same cost (1e-6) | mean s base / head | median s base / head | "
              "max s base / head | time head / base (geo-mean) |", "|---|---:|---|---|---|---|---|---:|"]
