@@ -171,7 +171,7 @@ def table(rows: list[Row], loop: float | None, steps: list[dict[str, Any]], full
            "Start-up is wall minus the span from the first task's start to the last task's end (interpreter, imports,",
            "engine start, shutdown). Overhead per task is (span x runs at once - time inside the tasks) / tasks: what",
            "the engine adds per task while it is running, idle slots at the tail included. Time inside a task",
-           "includes a worker's first-task imports (about 1.3 s for the solver). The numba caches were warm.", "",
+           "includes a worker's first-task imports.", "",
            f"Machine: {platform.machine()}, {os.cpu_count()} cores shared with other work, Python "
            f"{platform.python_version()}{full}",
            "",
