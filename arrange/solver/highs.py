@@ -8,6 +8,8 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable
+from typing import Any
 
 import highspy
 import numpy as np
@@ -61,6 +63,25 @@ def time_left(h: highspy.Highs, deadline: float | None, reserve: float = 0.0,
         return False
     h.setOptionValue("time_limit", h.getRunTime() + max(left, 1e-3))
     return True
+
+
+def interrupt_at(h: highspy.Highs, deadline: float | None) -> Callable[[], None]:
+    """Make `h` stop at `deadline` from inside its MIP and simplex loops too: HiGHS checks its own time limit only
+    between phases, and one round of its root cuts on a large model can outlast the limit by many seconds.
+    Returns the function that unsubscribes."""
+
+    def on_interrupt(e: Any) -> None:
+        e.interrupt(deadline is not None and time.perf_counter() > deadline)
+
+    events = [h.cbMipInterrupt, h.cbSimplexInterrupt]
+    for ev in events:
+        ev.subscribe(on_interrupt)
+
+    def unsubscribe() -> None:
+        for ev in events:
+            ev.unsubscribe(on_interrupt)
+
+    return unsubscribe
 
 
 def add_rows(h: highspy.Highs, lower: np.ndarray, upper: np.ndarray, starts: np.ndarray, index: np.ndarray,

@@ -16,7 +16,7 @@ import highspy
 import numpy as np
 
 from arrange.solver.check import check
-from arrange.solver.highs import MS, new_highs, time_left
+from arrange.solver.highs import MS, interrupt_at, new_highs, time_left
 from arrange.solver.rearrange.events import EventModel
 from arrange.solver.types import SolveParams, Tour
 
@@ -89,10 +89,19 @@ def solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None,
                  extra_rows: list[tuple[list[int], list[float], float, float]] | None = None,
                  max_lp_rounds: int = 60, max_mip_rounds: int = 200, mtz: bool = True) -> EventResult:
     """Solve the model to proven optimality (or until `deadline`, a `time.perf_counter()` value)."""
+    s = _Solver(model, params, extra_rows, mtz)
+    unwatch = interrupt_at(s.h, deadline)
+    try:
+        return _solve_events(model, params, incumbent, deadline, s, max_lp_rounds, max_mip_rounds)
+    finally:
+        unwatch()
+
+
+def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
+                  s: _Solver, max_lp_rounds: int, max_mip_rounds: int) -> EventResult:
     problem = model.layout.problem
     stats = {"arcs": float(model.n_arcs), "nodes": float(model.n_nodes), "cuts": 0.0, "lp_rounds": 0.0,
              "mip_solves": 0.0, "mip_nodes": 0.0}
-    s = _Solver(model, params, extra_rows, mtz)
     h = s.h
     best_tour: Tour | None = None
     best_x: np.ndarray | None = None
