@@ -61,7 +61,10 @@ class ExecuteParams:
     transit_speed: float = 1.0  # empty and carrying moves at travel height
     approach_speed: float = 0.35  # descending to grip and lifting (faster short lines lag, and take
     place_speed: float = 0.3  # lowering onto the slot                 as long once they have settled)
-    retreat_speed: float = 0.8
+    # rising out of a slot: a short line's acceleration is what loads the motors, and far from the base a faster
+    # one saturates them and the tool leaves its vertical path by 1-2 cm while the fingers are still beside the
+    # object just put down (they knock it over); at this speed the tool stays within a millimetre everywhere
+    retreat_speed: float = 0.35
     place_gap: float = 0.002  # m, object base above the slot surface when released
     hold_fraction: float = 0.5  # held if the finger gap stays above this fraction of the expected width
     min_hold_gap: float = 0.004  # m, and above this absolute gap

@@ -24,6 +24,7 @@ from arrange.plan import (
     make_plan,
 )
 from arrange.scenes import SCENES
+from arrange.scenes.chess import storage_slots
 from arrange.scenes.kinds import CHESS_KINDS, PACK_KINDS
 from arrange.scenes.spec import ObjectPose
 from arrange.sim.arm import Arm
@@ -263,6 +264,31 @@ def test_every_kind_picked_and_placed_upright(names: tuple[str, ...]):
             assert s.outcome == "placed", (kd.type, s)
             assert math.hypot(pos_base[0] - st.place[0], pos_base[1] - st.place[1]) < 0.005, kd.type
             assert tilt < math.radians(5), kd.type
+
+
+def test_piece_put_down_at_the_far_storage_corner_stays_upright():
+    """A pawn put down on the storage spot farthest from the base stays upright on it while the hand rises out
+    (a fast rise there lags the motors and sweeps a finger pad into the pawn)."""
+    kd = CHESS_KINDS["bp"]
+    far = max(storage_slots(), key=lambda s: math.hypot(s.pos[0], s.pos[1]))
+    prm = PlanParams()
+    gz = grasp_height(kd, prm)
+    open_w = kd.max_width + 2 * prm.open_margin
+    for yaw in (0.0, -math.pi / 4):  # the closing direction along, and across, the tool's lag
+        with World() as w:
+            w.add_table()
+            arm = Arm(w)
+            pick = (far.pos[0] - 0.03, math.copysign(0.125, far.pos[1]))
+            b = w.load_urdf(kd.urdf, (pick[0], pick[1], 0.0))
+            w.step(30)
+            st = PickPlace(0, 0, 0, kd.type, 0, (*pick, 0.0), far.pos, gz, kd.width, open_w,
+                           kd.width + 2 * prm.release_margin, kd.height, yaw, yaw, 0.05, 0.05, far.name,
+                           travel_z=0.14)
+            log = execute(w, arm, Plan((st,), 0.14, (0.3, 0, 0.25), (0.3, 0, 0.25)))
+            pos, tilt = _body_pose(w, b)
+            assert log.steps[0].outcome == "placed", yaw
+            assert math.hypot(pos[0] - far.pos[0], pos[1] - far.pos[1]) < 0.002 and tilt < math.radians(2), \
+                (yaw, pos, math.degrees(tilt))
 
 
 def test_arm_reaches_every_square_and_compartment():
