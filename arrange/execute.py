@@ -238,7 +238,10 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         if attempt:
             tally.add(arm.move_line((px, py, travel), yaw, speed=prm.approach_speed, settle=False))
         arm.grip(st.open_width)
-        r = tally.add(arm.move_line((px, py, grip_z), yaw, speed=prm.approach_speed))
+        # straight down with the wrist as it is: the hand turned to `yaw` at travel height, and asked for the yaw
+        # again the arm may pick its other equivalent (a wrist near its limit) and sweep the open fingers through
+        # a half turn among the neighbours on the way down
+        r = tally.add(arm.move_line((px, py, grip_z), speed=prm.approach_speed))
         if r.ik_failures:
             return log("ik_failure", attempts, Failure.NO_IK_GRASP, f"{st.pick[:2]} z={grip_z:.3f}")
         if not r.reached and arm.tool_pos()[2] > grip_z + prm.obstructed:

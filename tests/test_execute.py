@@ -291,6 +291,38 @@ def test_piece_put_down_at_the_far_storage_corner_stays_upright():
                 (yaw, pos, math.degrees(tilt))
 
 
+def test_hand_goes_down_to_a_grasp_without_turning_its_wrist():
+    """After a transit that leaves the wrist near its limit the hand goes down to the grasp (and later rises and
+    lowers) without turning: asked for the yaw again there, the arm would take the other equivalent and sweep
+    the open fingers through a half turn among the neighbours."""
+    kd = CHESS_KINDS["bp"]
+    prm = PlanParams()
+    start, pick, yaw = (0.3698, 0.2653, 0.16), (0.4278, -0.2367), 1.3419  # a transit that ends so (found by search)
+    with World() as w:
+        w.add_table()
+        arm = Arm(w)
+        arm.reset(arm.ik(start, 0.4056).q, 0.05)
+        b = w.load_urdf(kd.urdf, (pick[0], pick[1], 0.0))
+        w.step(30)
+        st = PickPlace(0, 0, 0, kd.type, 0, (*pick, 0.0), (pick[0] + 0.06, pick[1], 0.0), grasp_height(kd, prm),
+                       kd.width, kd.max_width + 2 * prm.open_margin, kd.width + 2 * prm.release_margin, kd.height,
+                       yaw, yaw, 0.05, 0.05, travel_z=start[2])
+        low: list[float] = []  # the closing angle whenever the hand is well below travel height
+
+        def watch(world: World) -> bool:
+            if arm.tool_pos()[2] < start[2] - 0.03:
+                low.append(arm.tool_yaw())
+            return True
+
+        w.add_step_hook(watch)
+        log = execute(w, arm, Plan((st,), start[2], start, start))
+        assert log.steps[0].outcome == "placed"
+        turns = [abs((a - yaw + 0.5 * math.pi) % math.pi - 0.5 * math.pi) for a in low]
+        assert low and max(turns) < math.radians(5), math.degrees(max(turns))
+        _, tilt = _body_pose(w, b)
+        assert tilt < math.radians(2)
+
+
 def test_arm_reaches_every_square_and_compartment():
     """FK-checked IK reaches the grasp pose of every chess square and of every compartment of packing scenes."""
     chess_spec = _spec("chess", 0)
