@@ -61,7 +61,10 @@ class ExecuteParams:
     transit_speed: float = 1.0  # empty and carrying moves at travel height
     approach_speed: float = 0.35  # descending to grip and lifting (faster short lines lag, and take
     place_speed: float = 0.3  # lowering onto the slot                 as long once they have settled)
-    retreat_speed: float = 0.8
+    # rising out of a slot: a short line's acceleration is what loads the motors, and far from the base a faster
+    # one saturates them and the tool leaves its vertical path by 1-2 cm while the fingers are still beside the
+    # object just put down (they knock it over); at this speed the tool stays within a millimetre everywhere
+    retreat_speed: float = 0.35
     place_gap: float = 0.002  # m, object base above the slot surface when released
     hold_fraction: float = 0.5  # held if the finger gap stays above this fraction of the expected width
     min_hold_gap: float = 0.004  # m, and above this absolute gap
@@ -235,7 +238,10 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         if attempt:
             tally.add(arm.move_line((px, py, travel), yaw, speed=prm.approach_speed, settle=False))
         arm.grip(st.open_width)
-        r = tally.add(arm.move_line((px, py, grip_z), yaw, speed=prm.approach_speed))
+        # straight down with the wrist as it is: the hand turned to `yaw` at travel height, and asked for the yaw
+        # again the arm may pick its other equivalent (a wrist near its limit) and sweep the open fingers through
+        # a half turn among the neighbours on the way down
+        r = tally.add(arm.move_line((px, py, grip_z), speed=prm.approach_speed))
         if r.ik_failures:
             return log("ik_failure", attempts, Failure.NO_IK_GRASP, f"{st.pick[:2]} z={grip_z:.3f}")
         if not r.reached and arm.tool_pos()[2] > grip_z + prm.obstructed:
