@@ -86,14 +86,17 @@ def _one(job: tuple[str, str, int, dict[str, object]]) -> Run:
                r.error)
 
 
-def jobs(seeds: int, resort_seeds: int, games: int | None) -> list[tuple[str, str, int, dict[str, object]]]:
+def jobs(seeds: int, resort_seeds: int, games: int | None,
+         kinds: tuple[str, ...] = ("reset", "set-up")) -> list[tuple[str, str, int, dict[str, object]]]:
     files = sorted(datasets.path("rearrange", "games").glob("*.pgn"))[:games]
     out: list[tuple[str, str, int, dict[str, object]]] = []
     for f in files:
         final = position_of_pgn(f.read_text(encoding="utf-8"), f.name)
         for s in range(seeds):
-            out.append((f"{f.stem} reset", "chess", s, {"from_position": final, "target": START_FEN}))
-            out.append((f"{f.stem} set-up", "chess", s, {"from_position": START_FEN, "target": final}))
+            if "reset" in kinds:
+                out.append((f"{f.stem} reset", "chess", s, {"from_position": final, "target": START_FEN}))
+            if "set-up" in kinds:
+                out.append((f"{f.stem} set-up", "chess", s, {"from_position": START_FEN, "target": final}))
     for s in range(resort_seeds):
         out.append(("pack resort 3", "pack", s, {"resort": 3}))
     return out
@@ -153,9 +156,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resort-seeds", type=int, default=10, help="pack --resort 3 seeds (default 10)")
     ap.add_argument("--games", type=int, default=None, help="only the first N games")
     ap.add_argument("--workers", type=int, default=2, help="runs at a time (default 2)")
+    ap.add_argument("--directions", nargs="+", choices=("reset", "set-up"), default=["reset", "set-up"],
+                    help="which chess runs (default both)")
     ap.add_argument("--out", default=str(REPO / "benchmarks" / "rearrange_demos.md"))
     args = ap.parse_args(argv)
-    todo = jobs(args.seeds, args.resort_seeds, args.games)
+    todo = jobs(args.seeds, args.resort_seeds, args.games, tuple(args.directions))
     t0 = time.perf_counter()
     runs: list[Run] = []
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
