@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -22,7 +22,7 @@ import numpy as np
 
 from arrange import verify
 from arrange.camera import CameraSpec, Frame, project
-from arrange.execute import ExecuteParams, StepLog, execute
+from arrange.execute import ExecuteParams, StepLog, execute, run_transit
 from arrange.faults import Fault, parse_faults, plan_faults
 from arrange.perceived import NothingToMove, PerceptionError, Pieces, UnknownObjects
 from arrange.perception import DetectParams, detect, estimate_yaw, locate
@@ -33,7 +33,7 @@ from arrange.runs import DemoConfig, DemoResult, FaultReport, MoveRecord, Notice
 from arrange.scenes import SCENES, task_of
 from arrange.scenes.problems import PerceivedProblem
 from arrange.scenes.rig import overhead_camera
-from arrange.scenes.spec import SceneSpec
+from arrange.scenes.spec import SceneSpec, Slot
 from arrange.scenes.task import Region, Stage, Task
 from arrange.sim import belt
 from arrange.sim.arm import Arm
@@ -100,6 +100,13 @@ class _Run:
         self.replan = False  # a move went wrong: end the round, read the scene afresh, plan again
         self.moves_this_round = 0
         self.last_frame: Frame | None = None
+        self.round_moves: tuple[PickPlace, ...] = ()  # the pick-and-place steps of the round being executed
+        self.travel_z = 0.0  # and its travel height
+
+    def later(self, st: PickPlace) -> tuple[PickPlace, ...]:
+        """The round's moves after `st`."""
+        k = next((i for i, m in enumerate(self.round_moves) if m is st), len(self.round_moves))
+        return self.round_moves[k + 1:]
 
     def notice(self, kind: str, text: str) -> None:
         self.notices.append(Notice(len(self.moves), self.world.sim_time, kind, text))
@@ -110,25 +117,59 @@ class _Run:
         scenes that start from a position)."""
         return bool(self.spec.extras.get("occupancy"))
 
-    def still_as_planned(self, st: PickPlace) -> str:
-        """A fresh look before a move (the arm above the previous slot, out of the way of most of the view): is
-        the object to pick still where it was seen, and is its slot still free? "" when so or when the arm
-        hides the spot, else what changed."""
+    def still_as_planned(self, st: PickPlace, later: Sequence[PickPlace] = ()) -> str:
+        """A fresh look before a move (the arm above the previous slot): is the object to pick still where it was
+        seen, and are the slots of this move and of the round's later moves still free? When the arm hides this
+        move's pick point or slot, it steps out of the view for a second look. "" when so, else what changed."""
         pieces = self.perceive()
         frame = self.last_frame
         assert frame is not None
+        slot = self.slot_named(st.slot)
+        for clear in (self.step_aside, self.look_from_park):
+            if not (_hidden(frame, st.pick) or _hidden(frame, slot.pos)):
+                break
+            clear(st, slot)
+            pieces = self.perceive()
+            frame = self.last_frame
+            assert frame is not None
         there = any(math.hypot(p.xy[0] - st.pick[0], p.xy[1] - st.pick[1]) < PICK_MOVED
                     and (p.type == st.type or p.occluded) for p in pieces.pieces)
         if not there and not _hidden(frame, st.pick):
             return f"the {st.type} to pick is no longer at ({st.pick[0]:.3f}, {st.pick[1]:.3f})"
-        slot = next(s for s in self.spec.slots if s.name == st.slot)
         seen = [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
-        inside = [xy for xy in seen
-                  if abs(xy[0] - slot.pos[0]) <= slot.size[0] / 2 and abs(xy[1] - slot.pos[1]) <= slot.size[1] / 2
-                  and math.hypot(xy[0] - st.pick[0], xy[1] - st.pick[1]) >= PICK_MOVED]
-        if inside:
-            return f"slot {slot.name} is no longer free"
+        picks: list[tuple[float, float, float]] = []
+        for k, step in enumerate((st, *later)):
+            picks.append(step.pick)  # what the moves up to this one take away leaves its spot free
+            slot = self.slot_named(step.slot)
+            if k and _hidden(frame, slot.pos):
+                continue  # a later look sees it
+            inside = [xy for xy in seen
+                      if abs(xy[0] - slot.pos[0]) <= slot.size[0] / 2 and abs(xy[1] - slot.pos[1]) <= slot.size[1] / 2
+                      and all(math.hypot(xy[0] - q[0], xy[1] - q[1]) >= PICK_MOVED for q in picks)]
+            if inside:
+                return f"slot {slot.name} is no longer free"
         return ""
+
+    def slot_named(self, name: str) -> Slot:
+        return next(s for s in self.spec.slots if s.name == name)
+
+    def step_aside(self, st: PickPlace, slot: Slot) -> None:
+        """Swing the arm about its base, at travel height, to the side farther from the next move's spots (the
+        arm over a neighbouring spot hides them from the camera)."""
+        self.notice("look", "the arm hid the next move's spots: it stepped aside for a second look")
+        x, y, z = (float(v) for v in self.arm.tool_pos())
+        r, b = math.hypot(x, y), math.atan2(y, x)
+        spots = (st.pick, slot.pos)
+        cands = [(r * math.cos(b + d), r * math.sin(b + d)) for d in (ASIDE_TURN, -ASIDE_TURN)]
+        ax, ay = max(cands, key=lambda c: min(math.hypot(c[0] - q[0], c[1] - q[1]) for q in spots))
+        self.arm.move_line((ax, ay, z), speed=ExecuteParams().transit_speed, settle=False, arc=True)
+
+    def look_from_park(self, st: PickPlace, slot: Slot) -> None:
+        """Take the arm out of the camera's view (the park pose) and bring it back above the next pick point."""
+        self.notice("look", "the arm still hid them: it looked again from the park pose")
+        run_transit(self.world, self.arm, park_transit(PARK_SETTLE_STEPS))
+        travel = st.travel_z if st.travel_z > 0 else self.travel_z
+        run_transit(self.world, self.arm, unpark_transit((st.pick[0], st.pick[1], travel)))
 
     def check_stop(self) -> None:
         """Raise `Interrupted` when a stop was asked (checked between moves and between rounds)."""
@@ -209,6 +250,7 @@ class _Run:
         if self.parked:
             plan = plan.after(unpark_transit(plan.start))
             self.parked = False
+        self.round_moves, self.travel_z = plan.moves, plan.travel_z
         t0 = time.perf_counter()
         frames0 = self.clock.t.get("frames", 0.0)
         self.last = None
@@ -258,9 +300,10 @@ class _Watch:
         run = self.run
         if run.injector is not None:
             run.injector.before_move(len(run.moves))
-        if not run.strict or not run.moves_this_round:
+        # the round's first move follows a fresh reading; a run told to expect faults looks again all the same
+        if not run.strict or not (run.moves_this_round or run.cfg.faults):
             return ""
-        why = run.still_as_planned(step)
+        why = run.still_as_planned(step, run.later(step))
         if why:
             run.notice("reading", f"before move {len(run.moves) + 1}: {why}")
             run.replan = True
@@ -272,6 +315,7 @@ class _Watch:
             self.run.injector.carrying(len(self.run.moves), arm)
 
 
+ASIDE_TURN = 0.4  # rad about the base: how far the arm swings aside for a look at the spots it hid
 PICK_MOVED = 0.015  # m, an object seen this far from its pick point has moved since the plan was made
 HIDDEN_ABOVE = 0.15  # m, something this far above the table at a spot (the arm) hides it from the camera
 

@@ -147,7 +147,7 @@ class Notice:
 
     moves_done: int
     sim_time: float
-    kind: str  # "move", "frame" or "reading"
+    kind: str  # "move", "frame", "reading" or "look" (a second look with the arm out of the view)
     text: str
 
 
