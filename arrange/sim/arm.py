@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +24,7 @@ TOOL_LINK = "panda_grasptarget"  # between the finger pads, 0.105 m below the ha
 FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 HOME_Q = (0.0, -0.55, 0.0, -2.35, 0.0, 1.80, math.pi / 4)  # tool about 0.3 m in front, pointing down
 MAX_FINGER_WIDTH = 0.08
+IK_SCATTER = 0.8  # rad, spread of the starting postures `ik_pose` tries about the current one
 
 
 @dataclass(frozen=True)
@@ -572,15 +573,25 @@ class Arm:
         """
         if not speed > 0:
             raise ValueError(f"speed: expected a positive speed in m/s, got {speed!r}")
-        p, w = self.params, self.world
+        p = self.params
         goal = np.asarray(pos, dtype=float)
         qs, path, dist, yaw1, fails, max_err = self.plan_line(pos, yaw, arc)
         if fails:
             err = float(np.linalg.norm(self.tool_pos() - goal))
             return MoveResult(False, 0, err, fails, max_err)
+        duration = max(dist / speed, abs(yaw1 - self.yaw) / p.turn_speed)
+        r = self._follow(qs, path.at, goal, duration, settle)
+        self.yaw = yaw1
+        return MoveResult(r.reached, r.steps, r.pos_error, 0, max_err, r.max_deviation)
+
+    def _follow(self, qs: np.ndarray, at: Callable[[float], np.ndarray], goal: np.ndarray, duration: float,
+                settle: bool) -> MoveResult:
+        """Drive the joints through the waypoints `qs` on a cosine profile lasting at least `duration` (longer
+        when a joint would move faster than `joint_speed`), sampling the tool's deviation from `at(s)`."""
+        p, w = self.params, self.world
         dt = w.config.time_step
         joint_travel = float(np.abs(np.diff(qs, axis=0)).sum(axis=0).max())
-        duration = max(dist / speed, abs(yaw1 - self.yaw) / p.turn_speed, joint_travel / p.joint_speed, p.min_move_time)
+        duration = max(duration, joint_travel / p.joint_speed, p.min_move_time)
         n_steps = int(min(p.max_move_steps, math.ceil(duration / dt)))
         m = len(qs) - 1
         steps = 0
@@ -598,9 +609,8 @@ class Arm:
             w.step(1)
             steps += 1
             if k % p.check_every == 0:
-                dev = max(dev, float(np.linalg.norm(self.tool_pos() - path.at(s))))
+                dev = max(dev, float(np.linalg.norm(self.tool_pos() - at(s))))
         self.q_cmd = qs[-1]
-        self.yaw = yaw1
         self._command_arm(self.q_cmd)
         err = float(np.linalg.norm(self.tool_pos() - goal))
         if settle:
@@ -610,7 +620,74 @@ class Arm:
                 w.step(1)
                 steps += 1
                 err = float(np.linalg.norm(self.tool_pos() - goal))
-        return MoveResult(err <= p.reach_tol, steps, err, 0, max_err, max(dev, err))
+        return MoveResult(err <= p.reach_tol, steps, err, 0, 0.0, max(dev, err))
+
+    def move_pose(self, pos: tuple[float, float, float], R: np.ndarray, speed: float = 0.3,
+                  settle: bool = True) -> MoveResult:
+        """Move the tool along a straight line to `pos` with any orientation `R` (3x3, tool frame in the world),
+        turning at an even rate about one axis: the tilted wrist that stands a lying object up.
+
+        Nothing moves when an IK waypoint fails (as `move_line`); afterwards `yaw` is the closing angle of the
+        pose reached (meaningful again once the tool points down)."""
+        if not speed > 0:
+            raise ValueError(f"speed: expected a positive speed in m/s, got {speed!r}")
+        p = self.params
+        goal = np.asarray(pos, dtype=float)
+        T0 = self.fk(self.q_cmd)
+        a, R0 = T0[:3, 3], T0[:3, :3]
+        Rt = np.asarray(R, dtype=float)
+        turn = rotation_angle(R0, Rt)
+        axis = _rot_axis(R0.T @ Rt)
+        dist = float(np.linalg.norm(goal - a))
+        n = int(min(p.max_waypoints, max(1, math.ceil(max(dist / p.waypoint_spacing, turn / p.waypoint_turn)))))
+        qs = [self.q_cmd]
+        fails, max_err = 0, 0.0
+        for k in range(1, n + 1):
+            s = k / n
+            Rk = R0 @ _axis_angle(axis, s * turn)
+            q, perr, oerr = self._refine(qs[-1], a + s * (goal - a), Rk, p.ik_iterations)
+            max_err = max(max_err, perr)
+            if perr > p.ik_tol or oerr > p.ik_orn_tol:
+                fails += 1
+            qs.append(q)
+        if fails or float(np.abs(np.diff(np.array(qs), axis=0)).max()) > 2.5 * p.max_joint_step:
+            return MoveResult(False, 0, float(np.linalg.norm(self.tool_pos() - goal)), max(fails, 1), max_err)
+        r = self._follow(np.array(qs), lambda s: a + s * (goal - a), goal, max(dist / speed, turn / p.turn_speed),
+                         settle)
+        self.yaw = self.tool_yaw()
+        return MoveResult(r.reached, r.steps, r.pos_error, 0, max_err, r.max_deviation)
+
+    def move_joints(self, q: np.ndarray | tuple[float, ...]) -> MoveResult:
+        """Move the 7 arm joints straight (in joint space) to `q` at the joints' speed, e.g. from a hand pointing
+        down to a tilted one; the tool's path is whatever the joints make of it."""
+        q0 = self.q_cmd.copy()
+        qt = np.clip(np.asarray(q, dtype=float), self.lower[:7], self.upper[:7])
+        n = max(2, int(math.ceil(float(np.abs(qt - q0).max()) / (0.5 * self.params.max_joint_step))))
+        qs = np.array([q0 + (k / n) * (qt - q0) for k in range(n + 1)])
+        r = self._follow(qs, lambda s: self.fk(q0 + s * (qt - q0))[:3, 3], self.fk(qt)[:3, 3], 0.0, True)
+        self.yaw = self.tool_yaw()
+        return r
+
+    def ik_pose(self, pos: tuple[float, float, float], R: np.ndarray, tries: int = 40) -> IKResult:
+        """Arm joints for any tool pose (`pos`, rotation `R`), FK-checked, the answer nearest the current joints:
+        started from them and from `tries` postures scattered about them in a fixed order (the same answer every
+        run)."""
+        p = self.params
+        target = np.asarray(pos, dtype=float)
+        Rt = np.asarray(R, dtype=float)
+        rng = np.random.default_rng(0)
+        lo, hi = self.lower[:7], self.upper[:7]
+        seeds = [self.q_cmd] + [np.clip(self.q_cmd + rng.normal(0.0, IK_SCATTER, 7), lo, hi) for _ in range(tries)]
+        best: tuple[np.ndarray, float, float] | None = None
+        for q0 in seeds:
+            q, perr, oerr = self._refine(q0, target, Rt, 2 * p.ik_iterations)
+            ok = perr <= p.ik_tol and oerr <= p.ik_orn_tol
+            if ok and (best is None or np.abs(q - self.q_cmd).max() < np.abs(best[0] - self.q_cmd).max()):
+                best = (q, perr, oerr)
+        if best is None:
+            return IKResult(tuple(float(v) for v in self.q_cmd), math.inf, math.inf, False)
+        q, perr, oerr = best
+        return IKResult(tuple(float(v) for v in q), perr, oerr, True)
 
     def equivalent_yaw(self, yaw: float, pos: tuple[float, float, float]) -> float:
         """Of the equivalent closing angles yaw + k pi (the grip is symmetric) the one nearest the current
@@ -685,6 +762,20 @@ class Arm:
     def hold(self, steps: int) -> None:
         """Keep the current motor targets for `steps` physics steps."""
         self.world.step(steps)
+
+
+def _rot_axis(R: np.ndarray) -> np.ndarray:
+    """The unit axis of a rotation matrix (any unit vector for the identity)."""
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    n = float(np.linalg.norm(v))
+    if n > 1e-9:
+        return v / n
+    if np.trace(R) > 0:  # no turn at all
+        return np.array([0.0, 0.0, 1.0])
+    # a half turn: the axis is the column of R + I with the largest norm
+    M = R + np.eye(3)
+    c = M[:, int(np.argmax(np.linalg.norm(M, axis=0)))]
+    return c / np.linalg.norm(c)
 
 
 def _wrap(a: float) -> float:
