@@ -36,6 +36,21 @@ class Piece:
 
 
 @dataclass(frozen=True)
+class Lying:
+    """An object lying on its side, as the top view shows it: the centre of its base end (the higher end, where
+    a chess piece's weighted foot is), the unit direction from there along its body, its length and width."""
+
+    base: tuple[float, float]
+    axis: tuple[float, float]
+    length: float
+    width: float
+
+    def point(self, s: float) -> tuple[float, float]:
+        """The world xy `s` metres from the base end along the body."""
+        return (self.base[0] + s * self.axis[0], self.base[1] + s * self.axis[1])
+
+
+@dataclass(frozen=True)
 class UnknownObject:
     """A blob that could not be classified with confidence (or is only partly visible), never guessed."""
 
@@ -47,6 +62,7 @@ class UnknownObject:
     best_guess: str
     confidence: float
     partial: bool = False
+    lying: Lying | None = None  # it looks like an object lying on its side (one that can be stood up)
 
 
 @dataclass(frozen=True)

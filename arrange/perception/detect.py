@@ -86,6 +86,8 @@ class Detection:
     classification: Classification
     partial: bool = False
     occluded: bool = False
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)  # world x, y, height above
+    # the support of every point (what tells an object lying on its side, see `perception.lying`)
 
     @property
     def label(self) -> str | None:
@@ -239,6 +241,7 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
             features=f, color=(float(m["color"][k, 0]), float(m["color"][k, 1]), float(m["color"][k, 2])),
             classification=cls[k],
             partial=bool(m["partial"][k]), occluded=bool(m["occluded"][k]),
+            points=np.column_stack([pts[sl, :2], pts[sl, 2] - m["support"][k]]),
         ))
     items.sort(key=lambda t: (t.pixel[1], t.pixel[0]))
     return Detections(tuple(items), (w, h), table_b)

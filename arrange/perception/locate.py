@@ -15,6 +15,7 @@ from arrange.camera import CameraSpec, backproject, backproject_arrays
 from arrange.perceived import PerceptionError, Piece, Pieces, UnknownObject
 from arrange.perception.classify import Calibration, CentreModel, load_calibration
 from arrange.perception.detect import Detection, Detections
+from arrange.perception.lying import lying_pose
 
 __all__ = ["PerceptionError", "Piece", "Pieces", "UnknownObject", "base_points", "fit_base_circle", "locate",
            "object_centre"]
@@ -120,8 +121,9 @@ def locate(detections: Detections, camera: CameraSpec, calibration: Calibration 
         xy = (float(c[0]), float(c[1]))
         if cls.label is None or det.partial:
             reason = "partly outside the image" if det.partial else (cls.reason or "unclassified")
+            lying = None if det.partial or det.occluded else lying_pose(det.points)
             unknown.append(UnknownObject(xy, det.support_z, det.height, det.pixel, reason, cls.best,
-                                         cls.confidence, det.partial))
+                                         cls.confidence, det.partial, lying))
         else:
             pieces.append(Piece(cls.label, xy, det.support_z, det.height, cls.confidence, det.pixel, det.occluded))
     return Pieces(tuple(pieces), tuple(unknown))

@@ -1,0 +1,47 @@
+"""Objects lying on their side: from an unclassified detection's points, which way it points and where its foot is.
+
+A dropped or knocked-over object shows as a low, elongated blob that matches no upright type. The principal axis
+of its top-view points gives its direction and length; the higher end is its base (a chess piece's foot is its
+widest part, a prism's two ends are alike). That is all a stand-up move needs: its type is read once it stands.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from arrange.perceived import Lying
+
+MIN_ELONGATION = 1.15  # length over width of the top view: rounder blobs are not read as lying
+LENGTH_RANGE = (0.03, 0.10)  # m, the objects of the scenes, from a packing cylinder to a king
+MAX_HEIGHT = 0.045  # m, a lying object rises at most this far above its support (the widest foot, 3.6 cm)
+END_FRACTION = 0.3  # the share of the length at each end compared for height
+
+
+def lying_pose(points: np.ndarray) -> Lying | None:
+    """The lying reading of an object's points (world x, y, height above support; N x 3), or None when they do
+    not look like one object lying on its side (too round, too short or long, too high)."""
+    if points.shape[0] < 30:
+        return None
+    xy = points[:, :2]
+    h = points[:, 2]
+    if float(np.percentile(h, 98)) > MAX_HEIGHT:
+        return None
+    c = xy.mean(axis=0)
+    cov = np.cov((xy - c).T)
+    vals, vecs = np.linalg.eigh(cov)
+    u = vecs[:, 1]
+    t = (xy - c) @ u
+    w = (xy - c) @ vecs[:, 0]
+    t0, t1 = float(np.percentile(t, 1)), float(np.percentile(t, 99))
+    w0, w1 = float(np.percentile(w, 1)), float(np.percentile(w, 99))
+    length, width = t1 - t0, w1 - w0
+    if not (LENGTH_RANGE[0] <= length <= LENGTH_RANGE[1]) or length < MIN_ELONGATION * width:
+        return None
+    lo = h[t <= t0 + END_FRACTION * length]
+    hi = h[t >= t1 - END_FRACTION * length]
+    if lo.size == 0 or hi.size == 0:
+        return None
+    if float(np.percentile(hi, 90)) > float(np.percentile(lo, 90)):
+        u, (t0, t1) = -u, (-t1, -t0)
+    base = c + t0 * u
+    return Lying((float(base[0]), float(base[1])), (float(u[0]), float(u[1])), float(length), float(width))
