@@ -16,9 +16,12 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Literal, Protocol
 
+import numpy as np
+
 from arrange.plan import PickPlace, Plan, Transit
-from arrange.sim.arm import Arm, MoveResult
+from arrange.sim.arm import Arm, MoveResult, down_matrix
 from arrange.sim.world import World
+from arrange.standup import StandUp
 
 Outcome = Literal["placed", "grasped", "reached", "dropped", "ik_failure"]
 OUTCOMES: tuple[str, ...] = ("placed", "grasped", "reached", "dropped", "ik_failure")
@@ -308,3 +311,103 @@ def _release(arm: Arm, st: PickPlace, prm: ExecuteParams, tally: _Tally) -> bool
         turn = prm.release_wiggle * (1 if k % 2 == 0 else -1)
         tally.add(arm.move_line((x, y, z), arm.yaw + turn, speed=prm.place_speed))
     return arm.finger_gap() >= st.release_width - prm.release_tolerance
+
+
+StandOutcome = Literal["stood", "not_held", "no_ik", "dropped"]
+
+
+@dataclass(frozen=True)
+class StandUpLog:
+    """What happened in one stand-up move: `stood` (set down upright at `spot` and let go), `not_held` (the grip
+    closed on nothing), `no_ik` (no spot offered could be reached with the hand sideways: put back down where it
+    was gripped), `dropped` (lost on the way); `message` says why for people."""
+
+    outcome: StandOutcome
+    spot: tuple[float, float] | None
+    steps: int
+    sim_seconds: float
+    message: str = ""
+
+
+STAND_LIFT = 0.10  # m above the release height: where the tilted hand comes to above its spot, before lowering
+STAND_RETREAT = 0.08  # m the sideways hand backs off along its fingers after letting go
+
+
+def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None = None) -> StandUpLog:
+    """Grip a lying object across its body, lift it, turn the hand sideways with the object's foot down above the
+    first reachable spot of `st.spots`, lower it onto the table, let go and back off; the hand ends pointing down
+    at travel height. Whether the object was held is judged from the finger gap alone."""
+    prm = prm or ExecuteParams()
+    t0, s0 = world.sim_time, world.steps
+
+    def log(outcome: StandOutcome, spot: tuple[float, float] | None = None, msg: str = "") -> StandUpLog:
+        return StandUpLog(outcome, spot, world.steps - s0, world.sim_time - t0, msg)
+
+    gx, gy, gz = st.grip
+    travel = st.travel_z
+    arm.set_fingers(st.open_width)
+    r = arm.move_line((gx, gy, travel), st.yaw, speed=prm.transit_speed, settle=False, arc=True)
+    if r.ik_failures:
+        return log("no_ik", None, "no IK above the lying object")
+    arm.grip(st.open_width)
+    r = arm.move_line((gx, gy, gz), st.yaw, speed=prm.approach_speed)
+    if r.ik_failures:
+        return log("no_ik", None, "no IK at the grip on the lying object")
+    g = arm.grip(0.0, min_steps=prm.grip_settle_steps)
+    if g.gap < prm.min_hold_gap:
+        arm.grip(st.open_width)
+        arm.move_line((gx, gy, travel), speed=prm.retreat_speed, settle=False)
+        return log("not_held", None, "the fingers closed on nothing")
+    arm.move_line((gx, gy, travel), speed=prm.approach_speed, settle=False)
+    if arm.finger_gap() < prm.min_hold_gap:
+        arm.grip(st.open_width)
+        return log("not_held", None, "the object slipped out while lifting")
+    # the object's body lies along the tool's x axis, one way or the other: that decides which way the hand turns
+    R = arm.fk(arm.q_cmd)[:3, :3]
+    sign = 1 if st.axis[0] * R[0, 0] + st.axis[1] * R[1, 0] >= 0 else -1
+    up = np.array([0.0, 0.0, 1.0])
+    for spot in st.spots:
+        if spot.side != sign:
+            continue
+        x, y = spot.xy
+        b = math.atan2(y, x)
+        d = np.array([-math.sin(b), math.cos(b), 0.0]) * sign  # the fingers' direction, sideways
+        xt = sign * up  # the object's body (tool x, signed) upright
+        Rt = np.column_stack([xt, np.cross(d, xt), d])
+        high = arm.ik_pose((x, y, st.release_z + STAND_LIFT), Rt)
+        if not high.ok:
+            continue
+        keep = arm.q_cmd.copy()
+        arm.q_cmd = np.asarray(high.q)
+        low = arm.ik_pose((x, y, st.release_z), Rt, tries=0)
+        arm.q_cmd = keep
+        if not low.ok:
+            continue
+        arm.move_joints(high.q)
+        if arm.finger_gap() < prm.min_hold_gap:
+            arm.grip(st.open_width)
+            _hand_down(arm, prm)
+            return log("dropped", None, "the object fell while the hand turned")
+        arm.move_pose((x, y, st.release_z), Rt, speed=prm.place_speed)
+        arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+        tp = arm.tool_pos()
+        back = tp - STAND_RETREAT * d
+        arm.move_pose((float(back[0]), float(back[1]), float(back[2])), Rt, speed=prm.retreat_speed)
+        arm.move_pose((float(back[0]), float(back[1]), travel), Rt, speed=prm.retreat_speed)
+        _hand_down(arm, prm)
+        return log("stood", (x, y))
+    # nowhere to stand it: put it back down where it lay
+    arm.move_line((gx, gy, gz + 0.003), speed=prm.place_speed)
+    arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+    arm.move_line((gx, gy, travel), speed=prm.retreat_speed, settle=False)
+    return log("no_ik", None, "no spot offered could be reached with the hand sideways; put back")
+
+
+def _hand_down(arm: Arm, prm: ExecuteParams) -> None:
+    """From wherever the hand points, turn it to point down at the same tool point (in joint space)."""
+    x, y, z = (float(v) for v in arm.tool_pos())
+    ik = arm.ik((x, y, z), math.atan2(y, x))
+    if ik.ok:
+        arm.move_joints(ik.q)
+    else:
+        arm.move_pose((x, y, z), down_matrix(math.atan2(y, x)), speed=prm.retreat_speed)

@@ -22,7 +22,7 @@ import numpy as np
 
 from arrange import verify
 from arrange.camera import CameraSpec, Frame, project
-from arrange.execute import ExecuteParams, StepLog, execute, run_transit
+from arrange.execute import ExecuteParams, StepLog, execute, run_stand_up, run_transit
 from arrange.faults import Fault, parse_faults, plan_faults
 from arrange.perceived import NothingToMove, PerceptionError, Pieces, UnknownObjects
 from arrange.perception import DetectParams, detect, estimate_yaw, locate
@@ -42,9 +42,11 @@ from arrange.sim.faults import Injector
 from arrange.sim.scene import BuiltScene, build
 from arrange.sim.world import World
 from arrange.solver import SolveControl, SolveParams, solve
+from arrange.standup import NoRoom, plan_stand_up
 
 PARK_SETTLE_STEPS = 30
 SCENE_SETTLE_STEPS = 30
+MAX_STAND_UPS = 4  # lying objects stood up per repair round at most
 FRAME_RETRIES = 3  # a frame that fails its sanity check is taken again this many times at most
 
 Callback = Callable[..., None]
@@ -100,6 +102,7 @@ class _Run:
         self.replan = False  # a move went wrong: end the round, read the scene afresh, plan again
         self.moves_this_round = 0
         self.last_frame: Frame | None = None
+        self.stand_failed: set[tuple[float, float]] = set()  # where a lying object could not be stood up
         self.round_moves: tuple[PickPlace, ...] = ()  # the pick-and-place steps of the round being executed
         self.travel_z = 0.0  # and its travel height
 
@@ -152,6 +155,42 @@ class _Run:
 
     def slot_named(self, name: str) -> Slot:
         return next(s for s in self.spec.slots if s.name == name)
+
+    def stand_up(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
+        """Stand up the objects perception sees lying on their side (one at a time, each planned from a fresh
+        reading), so that they can be typed and planned; returns the reading after the last."""
+        for _ in range(MAX_STAND_UPS):
+            lying = [u for u in pieces.unknown if u.lying is not None
+                     and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in self.stand_failed)]
+            if not lying:
+                break
+            u = lying[0]
+            try:
+                st = plan_stand_up(u, pieces, self.spec)
+            except NoRoom as e:
+                self.notice("move", f"cannot stand up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {e}")
+                self.stand_failed.add(u.xy)
+                continue
+            self.check_stop()
+            t0 = time.perf_counter()
+            if self.parked:
+                run_transit(self.world, self.arm, unpark_transit((st.grip[0], st.grip[1], st.travel_z)))
+                self.parked = False
+            log = run_stand_up(self.world, self.arm, st)
+            self.clock.add("execute", time.perf_counter() - t0)
+            if log.outcome != "stood":
+                self.notice("move", f"standing up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {log.message}")
+                self.stand_failed.add(u.xy)
+            mr = MoveRecord(len(self.moves), rnd, section, -1, -1, "", "(lying)", (float(u.xy[0]), float(u.xy[1])),
+                            "stood up" if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds)
+            self.moves.append(mr)
+            if self.on_move is not None:
+                self.on_move(len(self.moves), len(self.moves), mr)
+            self.last = None
+            self.park()
+            pieces = self.perceive()
+            self.last = pieces
+        return pieces
 
     def step_aside(self, st: PickPlace, slot: Slot) -> None:
         """Swing the arm about its base, at travel height, to the side farther from the next move's spots (the
@@ -499,6 +538,9 @@ def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: s
     for rnd in range(run.cfg.repair_rounds + 1 + len(extra)):
         run.check_stop()
         plan_spec = run.usable_spec(without_filled=stage.fresh_slots and not run.strict)
+        if rnd > 0 and run.strict and any(u.lying is not None for u in pieces.unknown):
+            say(f"{prefix}stand up")
+            pieces = run.stand_up(pieces, rnd, stage.section)
         if rnd > 0:
             reading = run.task.read(pieces)
             if (last and reading.correct) or not _still_to_do(plan_spec, pieces, stage, run.task):

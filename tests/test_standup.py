@@ -1,0 +1,149 @@
+"""Standing up an object lying on its side: reading it from its points, planning the grip and the spot, and (slow)
+the arm doing it in the simulator, checked by perception and by ground truth."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from arrange.perceived import Lying, Piece, Pieces, UnknownObject
+from arrange.perception.lying import lying_pose
+from arrange.standup import CORRIDOR_HALF, NoRoom, clear_spots, plan_stand_up
+
+
+def _lying_points(base: tuple[float, float], ang: float, length: float, r_base: float, r_top: float) -> np.ndarray:
+    """Top-view points of a tapered body lying along `ang` from `base`, heights falling from the foot to the top."""
+    rng = np.random.default_rng(1)
+    t = rng.uniform(0.0, length, 4000)
+    r = r_base + (r_top - r_base) * t / length
+    w = rng.uniform(-1.0, 1.0, 4000) * r
+    h = r + np.sqrt(np.maximum(r * r - w * w, 0.0))
+    u = np.array([math.cos(ang), math.sin(ang)])
+    c = np.array([-u[1], u[0]])
+    xy = np.asarray(base) + t[:, None] * u + w[:, None] * c
+    return np.column_stack([xy, h])
+
+
+@pytest.mark.parametrize("ang", [0.3, 2.0, -2.6])
+def test_a_lying_body_is_read_from_its_foot(ang: float) -> None:
+    """The higher end is the foot; the axis points from it along the body; its length as drawn, its width between
+    the top's and the foot's."""
+    ly = lying_pose(_lying_points((0.4, 0.2), ang, 0.065, 0.0165, 0.009))
+    assert ly is not None
+    assert math.hypot(ly.base[0] - 0.4, ly.base[1] - 0.2) < 0.004
+    assert ly.axis[0] * math.cos(ang) + ly.axis[1] * math.sin(ang) > 0.99
+    assert abs(ly.length - 0.065) < 0.004 and 0.018 < ly.width <= 0.033
+
+
+def test_round_or_tall_blobs_are_not_read_as_lying() -> None:
+    """A round footprint (an upright object) or a blob higher than any lying object is no lying reading."""
+    rng = np.random.default_rng(2)
+    a, r = rng.uniform(0, 2 * math.pi, 3000), 0.015 * np.sqrt(rng.uniform(0, 1, 3000))
+    disc = np.column_stack([0.4 + r * np.cos(a), 0.2 + r * np.sin(a), np.full(3000, 0.03)])
+    assert lying_pose(disc) is None
+    tall = _lying_points((0.4, 0.2), 0.5, 0.065, 0.0165, 0.009)
+    tall[:, 2] += 0.03
+    assert lying_pose(tall) is None
+
+
+def _scene():  # type: ignore[no-untyped-def]
+    from arrange.pipeline import prepare
+    from arrange.runs import DemoConfig
+
+    return prepare(DemoConfig(demo="chess", seed=0, occupancy=True))
+
+
+def _lying_obj(xy: tuple[float, float], ang: float = 0.0) -> UnknownObject:
+    u = (math.cos(ang), math.sin(ang))
+    ly = Lying((xy[0] - 0.03 * u[0], xy[1] - 0.03 * u[1]), u, 0.06, 0.03)
+    return UnknownObject(xy, 0.0, 0.033, (0.0, 0.0), "unlike every calibrated type", "wb", 0.1, False, ly)
+
+
+def test_stand_up_plan_grips_across_the_body_and_keeps_the_corridor_clear() -> None:
+    """The grip closes across the body, 3.3 cm from the foot; every spot offered keeps objects out of the
+    sideways hand's corridor and off the board."""
+    spec = _scene()
+    obj = _lying_obj((0.45, 0.45), 0.4)
+    near = Piece("wp", (0.42, 0.52), 0.0, 0.045, 1.0, (0.0, 0.0))
+    st = plan_stand_up(obj, Pieces((near,), (obj,)), spec)
+    assert abs(math.cos(st.yaw - 0.4)) < 1e-9 and st.grip_s == pytest.approx(0.033)
+    assert {s.side for s in st.spots} == {1, -1}
+    for s in st.spots:
+        b = math.atan2(s.xy[1], s.xy[0])
+        d = np.array([-math.sin(b), math.cos(b)]) * s.side
+        rel = np.array(near.xy) - np.array(s.xy)
+        assert not (-0.28 < rel @ d < 0.06 and abs(rel @ np.array([d[1], -d[0]])) < CORRIDOR_HALF + 0.02)
+        assert not (0.275 - 0.03 < s.xy[0] < 0.675 + 0.03 and abs(s.xy[1]) < 0.2 + 0.03)  # off the board
+
+
+def test_no_room_to_grip_is_a_typed_refusal() -> None:
+    """Another object where a finger comes down, or a tall one under the hand: NoRoom, naming it; a short one
+    under the hand, or one beside the fingers, is no obstacle."""
+    spec = _scene()
+    obj = _lying_obj((0.45, 0.45), 0.0)  # the grip 3.3 cm from the foot at x 0.42: (0.453, 0.45), across is y
+    beside = Piece("wp", (0.453, 0.49), 0.0, 0.045, 1.0, (0.0, 0.0))
+    with pytest.raises(NoRoom, match=r"\(0.453, 0.490\) stands in the way of the fingers"):
+        plan_stand_up(obj, Pieces((beside,), (obj,)), spec)
+    tall = Piece("wk", (0.453, 0.54), 0.0, 0.085, 1.0, (0.0, 0.0))
+    with pytest.raises(NoRoom, match="in the way of the hand"):
+        plan_stand_up(obj, Pieces((tall,), (obj,)), spec)
+    short = Piece("wp", (0.453, 0.54), 0.0, 0.045, 1.0, (0.0, 0.0))
+    along = Piece("wk", (0.50, 0.45), 0.0, 0.085, 1.0, (0.0, 0.0))
+    plan_stand_up(obj, Pieces((short, along), (obj,)), spec)
+
+
+def test_a_crowded_table_offers_no_spot() -> None:
+    """Objects everywhere on the reach circles: no spot is offered."""
+    xs = np.arange(-0.7, 0.71, 0.08)
+    objs = np.array([(x, y) for x in xs for y in xs])
+    assert clear_spots((0.4, 0.3), objs, np.zeros((0, 4))) == ()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("k,ang", [(5, 0.7), (3, 2.0), (20, 1.2)])
+def test_the_arm_stands_a_lying_piece_up(k: int, ang: float) -> None:
+    """A chess piece tipped over beside the board is read as lying, gripped, set down upright at a clear spot,
+    and then read by perception as its own type where ground truth finds it standing."""
+    from arrange.execute import ExecuteParams, execute, run_stand_up, run_transit
+    from arrange.perception import DetectParams, detect, locate
+    from arrange.plan import Plan, park_transit, unpark_transit
+    from arrange.scenes.rig import overhead_camera
+    from arrange.sim.arm import Arm
+    from arrange.sim.bullet import pb
+    from arrange.sim.camera import render
+    from arrange.sim.scene import body_base_pose, build, pose_of
+    from arrange.sim.world import World
+
+    spec = _scene()
+    cam = overhead_camera()
+    with World() as w:
+        built = build(w, spec)
+        arm = Arm(w)
+        w.step(30)
+        body = built.object_ids[k]
+        pos, _ = body_base_pose(w, body)
+        q = pb.getQuaternionFromAxisAngle((-math.sin(ang), math.cos(ang), 0.0), math.pi / 2)
+        pb.resetBasePositionAndOrientation(body, (pos[0], pos[1], 0.03), q, physicsClientId=w.client)
+        w.step(240)
+        rest = (spec.start[0], spec.start[1], 0.25)
+        park = Plan((park_transit(30),), 0.0, rest, rest)
+        execute(w, arm, park, ExecuteParams(final_settle_steps=0), go_home=False)
+
+        def look() -> Pieces:
+            return locate(detect(render(w, cam), DetectParams(classes=tuple(sorted(spec.kinds)))), cam)
+
+        pieces = look()
+        (obj,) = [u for u in pieces.unknown if u.lying is not None]
+        st = plan_stand_up(obj, pieces, spec)
+        run_transit(w, arm, unpark_transit((st.grip[0], st.grip[1], st.travel_z)))
+        log = run_stand_up(w, arm, st)
+        assert log.outcome == "stood", log.message
+        execute(w, arm, park, ExecuteParams(final_settle_steps=0), go_home=False)
+        p, o = body_base_pose(w, body)
+        assert pose_of(p, o).upright
+        after = look()
+        assert not after.unknown
+        assert any(pc.type == spec.objects[k].type and math.hypot(pc.xy[0] - p[0], pc.xy[1] - p[1]) < 0.01
+                   for pc in after.pieces)
