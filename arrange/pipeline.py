@@ -105,6 +105,7 @@ class _Run:
         self.stand_failed: set[tuple[float, float]] = set()  # where a lying object could not be stood up
         self.round_moves: tuple[PickPlace, ...] = ()  # the pick-and-place steps of the round being executed
         self.travel_z = 0.0  # and its travel height
+        self.hidden_above = max(k.height for k in spec.kinds.values()) + HIDDEN_ABOVE
 
     def later(self, st: PickPlace) -> tuple[PickPlace, ...]:
         """The round's moves after `st`."""
@@ -128,23 +129,29 @@ class _Run:
         frame = self.last_frame
         assert frame is not None
         slot = self.slot_named(st.slot)
-        for clear in (self.step_aside, self.look_from_park):
-            if not (_hidden(frame, st.pick) or _hidden(frame, slot.pos)):
-                break
-            clear(st, slot)
+        if _hidden(frame, st.pick, self.hidden_above) or _hidden(frame, slot.pos, self.hidden_above):
+            self.step_aside(st, slot)
             pieces = self.perceive()
             frame = self.last_frame
             assert frame is not None
+            if _hidden(frame, st.pick, self.hidden_above) or _hidden(frame, slot.pos, self.hidden_above):
+                self.notice("look", "the arm still hid them: it looked again from the park pose")
+                run_transit(self.world, self.arm, park_transit(PARK_SETTLE_STEPS))
+                pieces = self.perceive()
+                frame = self.last_frame
+                assert frame is not None
+                travel = st.travel_z if st.travel_z > 0 else self.travel_z
+                run_transit(self.world, self.arm, unpark_transit((st.pick[0], st.pick[1], travel)))
         there = any(math.hypot(p.xy[0] - st.pick[0], p.xy[1] - st.pick[1]) < PICK_MOVED
                     and (p.type == st.type or p.occluded) for p in pieces.pieces)
-        if not there and not _hidden(frame, st.pick):
+        if not there and not _hidden(frame, st.pick, self.hidden_above):
             return f"the {st.type} to pick is no longer at ({st.pick[0]:.3f}, {st.pick[1]:.3f})"
         seen = [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
         picks: list[tuple[float, float, float]] = []
         for k, step in enumerate((st, *later)):
             picks.append(step.pick)  # what the moves up to this one take away leaves its spot free
             slot = self.slot_named(step.slot)
-            if k and _hidden(frame, slot.pos):
+            if k and _hidden(frame, slot.pos, self.hidden_above):
                 continue  # a later look sees it
             inside = [xy for xy in seen
                       if abs(xy[0] - slot.pos[0]) <= slot.size[0] / 2 and abs(xy[1] - slot.pos[1]) <= slot.size[1] / 2
@@ -202,13 +209,6 @@ class _Run:
         cands = [(r * math.cos(b + d), r * math.sin(b + d)) for d in (ASIDE_TURN, -ASIDE_TURN)]
         ax, ay = max(cands, key=lambda c: min(math.hypot(c[0] - q[0], c[1] - q[1]) for q in spots))
         self.arm.move_line((ax, ay, z), speed=ExecuteParams().transit_speed, settle=False, arc=True)
-
-    def look_from_park(self, st: PickPlace, slot: Slot) -> None:
-        """Take the arm out of the camera's view (the park pose) and bring it back above the next pick point."""
-        self.notice("look", "the arm still hid them: it looked again from the park pose")
-        run_transit(self.world, self.arm, park_transit(PARK_SETTLE_STEPS))
-        travel = st.travel_z if st.travel_z > 0 else self.travel_z
-        run_transit(self.world, self.arm, unpark_transit((st.pick[0], st.pick[1], travel)))
 
     def check_stop(self) -> None:
         """Raise `Interrupted` when a stop was asked (checked between moves and between rounds)."""
@@ -356,21 +356,21 @@ class _Watch:
 
 ASIDE_TURN = 0.4  # rad about the base: how far the arm swings aside for a look at the spots it hid
 PICK_MOVED = 0.015  # m, an object seen this far from its pick point has moved since the plan was made
-HIDDEN_ABOVE = 0.15  # m, something this far above the table at a spot (the arm) hides it from the camera
+HIDDEN_ABOVE = 0.015  # m above the scene's tallest kind: something this high over a spot (the arm) hides it
 
 
 HIDDEN_RADIUS = 0.04  # m, around a spot: the arm above any of it may hide or cut the object standing there
 
 
-def _hidden(frame: Frame, xyz: tuple[float, float, float]) -> bool:
-    """Whether the camera's view of a spot (a disc around a world point) is blocked by something well above it
-    (the arm)."""
+def _hidden(frame: Frame, xyz: tuple[float, float, float], above: float) -> bool:
+    """Whether the camera's view of a spot (a disc around a world point) is blocked by something more than `above`
+    over it (the arm: higher than any object)."""
     rim = [(xyz[0] + HIDDEN_RADIUS * math.cos(a), xyz[1] + HIDDEN_RADIUS * math.sin(a), xyz[2])
            for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False)]
     pr = project([xyz, *rim], frame.spec)
     h, w = frame.depth.shape
     for (u, v), d in zip(np.rint(pr.uv).astype(int), pr.depth, strict=True):
-        if not (0 <= u < w and 0 <= v < h) or frame.depth[v, u] < d - HIDDEN_ABOVE:
+        if not (0 <= u < w and 0 <= v < h) or frame.depth[v, u] < d - above:
             return True
     return False
 
