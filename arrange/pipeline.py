@@ -29,7 +29,7 @@ from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
 from arrange.problem import ANY_TYPE
-from arrange.runs import DemoConfig, DemoResult, FaultReport, MoveRecord, Notice, RoundRecord, Seeds
+from arrange.runs import STOOD_UP, DemoConfig, DemoResult, FaultReport, MoveRecord, Notice, RoundRecord, Seeds
 from arrange.scenes import SCENES, task_of
 from arrange.scenes.problems import PerceivedProblem
 from arrange.scenes.rig import overhead_camera
@@ -189,7 +189,7 @@ class _Run:
                 self.notice("move", f"standing up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {log.message}")
                 self.stand_failed.add(u.xy)
             mr = MoveRecord(len(self.moves), rnd, section, -1, -1, "", "(lying)", (float(u.xy[0]), float(u.xy[1])),
-                            "stood up" if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds)
+                            STOOD_UP if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds)
             self.moves.append(mr)
             if self.on_move is not None:
                 self.on_move(len(self.moves), len(self.moves), mr)

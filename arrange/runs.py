@@ -84,9 +84,13 @@ class Seeds:
         return Seeds(scene, noise, int(solver.generate_state(1, np.uint32)[0]) % (2**31 - 1), faults)
 
 
+STOOD_UP = "stood up"  # the outcome of a move that stood a lying object up (item and placeholder -1, no slot)
+
+
 @dataclass(frozen=True)
 class MoveRecord:
-    """One executed pick-and-place: round (0 = the main tour), group (section), item, slot and outcome."""
+    """One executed pick-and-place (or stand-up): round (0 = the main tour), group (section), item, slot and
+    outcome."""
 
     index: int
     round: int

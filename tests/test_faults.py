@@ -116,3 +116,14 @@ def test_a_stolen_object_ends_in_an_honest_verdict(tmp_path: Path) -> None:
     assert f["kind"] == "steal" and "could not be reached" in f["handled"]
     md = (tmp_path / "report.md").read_text()
     assert "## Faults" in md and "steal" in md
+
+
+@pytest.mark.slow
+def test_a_piece_dropped_on_its_side_is_stood_up_and_placed(tmp_path: Path) -> None:
+    """Chess, seed 1: the slip drops the king, which falls over; perception reads it lying, the arm stands it up,
+    and the run ends correct by perception and ground truth, the stand-up reported as a move."""
+    code, doc = _run(tmp_path, "chess", "--seed", "1", "--faults", "slip")
+    fs = doc["final_state"]
+    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    assert any(m["outcome"] == "stood up" for m in doc["moves"])
+    assert "stood up" in (tmp_path / "report.md").read_text()
