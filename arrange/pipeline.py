@@ -102,7 +102,6 @@ class _Run:
         self.replan = False  # a move went wrong: end the round, read the scene afresh, plan again
         self.moves_this_round = 0
         self.last_frame: Frame | None = None
-        self.stand_failed: set[tuple[float, float]] = set()  # where a lying object could not be stood up
         self.round_moves: tuple[PickPlace, ...] = ()  # the pick-and-place steps of the round being executed
         self.travel_z = 0.0  # and its travel height
         self.hidden_above = max(k.height for k in spec.kinds.values()) + HIDDEN_ABOVE
@@ -165,10 +164,12 @@ class _Run:
 
     def stand_up(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
         """Stand up the objects perception sees lying on their side (one at a time, each planned from a fresh
-        reading), so that they can be typed and planned; returns the reading after the last."""
+        reading), so that they can be typed and planned; returns the reading after the last. One that cannot be
+        stood up now (a neighbour in the way) is tried again in the next round, when the others have moved."""
+        failed: list[tuple[float, float]] = []
         for _ in range(MAX_STAND_UPS):
             lying = [u for u in pieces.unknown if u.lying is not None
-                     and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in self.stand_failed)]
+                     and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in failed)]
             if not lying:
                 break
             u = lying[0]
@@ -176,7 +177,7 @@ class _Run:
                 st = plan_stand_up(u, pieces, self.spec)
             except NoRoom as e:
                 self.notice("move", f"cannot stand up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {e}")
-                self.stand_failed.add(u.xy)
+                failed.append(u.xy)
                 continue
             self.check_stop()
             t0 = time.perf_counter()
@@ -187,7 +188,7 @@ class _Run:
             self.clock.add("execute", time.perf_counter() - t0)
             if log.outcome != "stood":
                 self.notice("move", f"standing up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {log.message}")
-                self.stand_failed.add(u.xy)
+                failed.append(u.xy)
             mr = MoveRecord(len(self.moves), rnd, section, -1, -1, "", "(lying)", (float(u.xy[0]), float(u.xy[1])),
                             STOOD_UP if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds)
             self.moves.append(mr)

@@ -124,21 +124,32 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-mixed", action="store_true", help="leave out the row with two faults per run")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=str(REPO / "benchmarks" / "faults.md"))
+    ap.add_argument("--keep", metavar="JSON", help="runs of an earlier invocation (its faults.json) to keep in the "
+                    "table: those of kinds and baselines not run again (the same --seeds)")
+    ap.add_argument("--no-baseline", action="store_true", help="run no baselines (with --keep: keep its own)")
     args = ap.parse_args(argv)
-    jobs = [(sc, s, "") for sc in args.scenes for s in range(args.seeds)]
+    jobs = [] if args.no_baseline else [(sc, s, "") for sc in args.scenes for s in range(args.seeds)]
     jobs += [(sc, s, k) for k in args.kinds for sc in args.scenes for s in range(args.seeds)]
     if not args.no_mixed:
         jobs += [(sc, s, mixed(s)) for sc in args.scenes for s in range(args.seeds)]
     t0 = time.perf_counter()
     runs: list[Run] = []
+    kept: list[Run] = []
+    if args.keep:
+        again = set(jobs)
+        kept = [r for r in (Run(**d) for d in json.loads(Path(args.keep).read_text()))
+                if (r.scene, r.seed, r.faults) not in again and r.seed < args.seeds]
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         for r in pool.map(_one, jobs):
             runs.append(r)
             print(f"{r.scene} seed {r.seed} [{r.faults or 'none'}]: correct {r.correct}, {r.moves} moves, "
                   f"{r.wall:.0f} s {r.error}", flush=True)
-    text = summarise(runs, args.seeds, args.kinds)
+    runs = kept + runs
+    kinds = [k for k in KINDS if any(r.faults == k for r in runs)]
+    text = summarise(runs, args.seeds, kinds)
     text += (f"\n\nMachine: {platform.machine()}, Python {platform.python_version()}, {args.workers} runs at a time on "
-             f"2 shared cores; the whole benchmark {time.perf_counter() - t0:.0f} s.\n\n"
+             f"2 shared cores; {len(runs) - len(kept)} runs in {time.perf_counter() - t0:.0f} s"
+             + (f", {len(kept)} more kept from an earlier invocation (`--keep`)" if kept else "") + ".\n\n"
              f"Reproduce: `.venv/bin/python benchmarks/faults.py --seeds {args.seeds}`.\n")
     write_text_atomic(Path(args.out), text)
     write_text_atomic(Path(args.out).with_suffix(".json"), json.dumps([asdict(r) for r in runs], indent=0))

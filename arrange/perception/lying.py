@@ -13,7 +13,8 @@ from arrange.perceived import Lying
 
 MIN_ELONGATION = 1.15  # length over width of the top view: rounder blobs are not read as lying
 LENGTH_RANGE = (0.03, 0.10)  # m, the objects of the scenes, from a packing cylinder to a king
-MAX_HEIGHT = 0.045  # m, a lying object rises at most this far above its support (the widest foot, 3.6 cm)
+MAX_HEIGHT = 0.040  # m, a lying object rises at most this far above its support (the widest foot: 3.6 cm; a pawn
+# standing is 4.5 cm tall)
 END_FRACTION = 0.3  # the share of the length at each end compared for height
 
 
