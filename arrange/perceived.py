@@ -44,10 +44,18 @@ class Lying:
     axis: tuple[float, float]
     length: float
     width: float
+    tops: tuple[float, ...] = ()  # its highest point above the support in equal bands from the foot to the top
 
     def point(self, s: float) -> tuple[float, float]:
         """The world xy `s` metres from the base end along the body."""
         return (self.base[0] + s * self.axis[0], self.base[1] + s * self.axis[1])
+
+    def top_at(self, s: float) -> float:
+        """Its highest point above the support `s` metres from the foot (0 when not measured)."""
+        if not self.tops:
+            return 0.0
+        k = int(s / self.length * len(self.tops))
+        return self.tops[min(max(k, 0), len(self.tops) - 1)]
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,8 @@ from arrange.scenes.spec import SceneSpec, Slot
 GRIP_FROM_END = 0.008  # m, the grip stays this far inside the object's top end
 MIN_GRIP_S = 0.033  # m from the foot: set down sideways, the hand's lowest edge is 3.2 cm below the tool point
 GRIP_Z = 0.013  # m above the support: the fingertips reach 1.1 cm below the tool point
-GRIP_Z_FRACTION = 0.4  # of the lying object's height, when that is higher
+GRIP_Z_FRACTION = 0.4  # of the lying object's height: its axis, when its profile was not measured
+GRIP_RAISE = 0.009  # m, the grip may rise this far above the body's axis (the fingertips stay below it)
 OPEN_MARGIN = 0.016  # m, the fingers open this much wider than the object's width
 RELEASE_GAP = 0.004  # m, the foot above the table when the fingers let go
 RELEASE_MIN_Z = 0.036  # m, the tool point never lower (the hand's edge above the table)
@@ -86,19 +87,20 @@ def plan_stand_up(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z
     s = min(ly.length - GRIP_FROM_END, max(MIN_GRIP_S, 0.5 * ly.length))
     gx, gy = ly.point(s)
     open_width = min(0.08, ly.width + OPEN_MARGIN)
-    rest = [(p.xy, p.height) for p in pieces.pieces] + [(u.xy, u.height) for u in pieces.unknown if u is not obj]
+    rest = [(p.xy, p.z + p.height) for p in pieces.pieces] + [(u.xy, u.z + u.height) for u in pieces.unknown
+                                                                 if u is not obj]
     others = np.array([xy for xy, _ in rest]).reshape(-1, 2)
-    gz = obj.z + max(GRIP_Z, GRIP_Z_FRACTION * obj.height)
-    for (x, y), h in rest:
-        # the fingers close across the body; the hand above them spans 21 cm that way and stands 3.9 cm higher
-        a = abs((x - gx) * ly.axis[0] + (y - gy) * ly.axis[1])
-        c = abs((x - gx) * ly.axis[1] - (y - gy) * ly.axis[0])
-        finger = a < FINGER_HALF_WIDTH + OBJECT_RADIUS and c < open_width / 2 + FINGER_THICKNESS + OBJECT_RADIUS
-        hand = (h > gz - obj.z + HAND_ABOVE_TOOL and a < HAND_HALF_WIDTH + OBJECT_RADIUS
-                and c < HAND_HALF_LENGTH + OBJECT_RADIUS)
-        if finger or hand:
-            raise NoRoom(f"the object at ({x:.3f}, {y:.3f}) stands in the way of the "
-                         f"{'fingers' if finger else 'hand'} gripping the lying object")
+    # the pads close on the body's widest line (its axis, half its height there) or up to GRIP_RAISE above it,
+    # when that takes the hand over a neighbour
+    axis_z = 0.5 * ly.top_at(s) if ly.tops else GRIP_Z_FRACTION * obj.height
+    heights = [obj.z + max(GRIP_Z, axis_z + d) for d in (0.0, 0.5 * GRIP_RAISE, GRIP_RAISE)]
+    why = ""
+    for gz in heights:
+        why = _grip_blocked(rest, (gx, gy), gz, ly.axis, open_width)
+        if not why:
+            break
+    if why:
+        raise NoRoom(why)
     yaw = math.atan2(ly.axis[1], ly.axis[0]) + 0.5 * math.pi
     raised = [s_ for s_ in spec.slots if s_.pos[2] > surface_z + 0.001]
     spots = clear_spots(ly.point(0.5 * ly.length), others, raised_boxes(raised))
@@ -107,6 +109,23 @@ def plan_stand_up(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z
     travel = max(k.height for k in spec.kinds.values()) + TRAVEL_MARGIN
     return StandUp((gx, gy, gz), yaw, open_width, ly.axis, s, spots, surface_z,
                    surface_z + max(s + RELEASE_GAP, RELEASE_MIN_Z), travel, obj.xy)
+
+
+def _grip_blocked(rest: Sequence[tuple[tuple[float, float], float]], g: tuple[float, float], gz: float,
+                  axis: tuple[float, float], open_width: float) -> str:
+    """What stands in the way of gripping at (g, gz) across a body along `axis` ("" when nothing): the fingers close
+    across the body, the hand above them spans 21 cm that way and stands 3.9 cm higher. `rest` holds (xy, top z)
+    of everything else seen."""
+    for (x, y), top in rest:
+        a = abs((x - g[0]) * axis[0] + (y - g[1]) * axis[1])
+        c = abs((x - g[0]) * axis[1] - (y - g[1]) * axis[0])
+        finger = a < FINGER_HALF_WIDTH + OBJECT_RADIUS and c < open_width / 2 + FINGER_THICKNESS + OBJECT_RADIUS
+        hand = (top > gz + HAND_ABOVE_TOOL and a < HAND_HALF_WIDTH + OBJECT_RADIUS
+                and c < HAND_HALF_LENGTH + OBJECT_RADIUS)
+        if finger or hand:
+            return (f"the object at ({x:.3f}, {y:.3f}) stands in the way of the "
+                    f"{'fingers' if finger else 'hand'} gripping the lying object")
+    return ""
 
 
 def raised_boxes(slots: Sequence[Slot]) -> np.ndarray:

@@ -16,6 +16,7 @@ LENGTH_RANGE = (0.03, 0.10)  # m, the objects of the scenes, from a packing cyli
 MAX_HEIGHT = 0.040  # m, a lying object rises at most this far above its support (the widest foot: 3.6 cm; a pawn
 # standing is 4.5 cm tall)
 END_FRACTION = 0.3  # the share of the length at each end compared for height
+PROFILE_BANDS = 10  # bands along the body in which its highest point is measured
 
 
 def lying_pose(points: np.ndarray) -> Lying | None:
@@ -45,4 +46,8 @@ def lying_pose(points: np.ndarray) -> Lying | None:
     if float(np.percentile(hi, 90)) > float(np.percentile(lo, 90)):
         u, (t0, t1) = -u, (-t1, -t0)
     base = c + t0 * u
-    return Lying((float(base[0]), float(base[1])), (float(u[0]), float(u[1])), float(length), float(width))
+    band = np.clip(((xy - base) @ u / length * PROFILE_BANDS).astype(int), 0, PROFILE_BANDS - 1)
+    tops = np.zeros(PROFILE_BANDS)
+    np.maximum.at(tops, band, h)
+    return Lying((float(base[0]), float(base[1])), (float(u[0]), float(u[1])), float(length), float(width),
+                 tuple(float(v) for v in tops))
