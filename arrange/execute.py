@@ -220,21 +220,31 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
 
     def put_back(z: float) -> None:
         """Carry the held object back above its pick point at tool height z, lower it there and let go."""
-        tally.add(arm.move_line((px, py, z), st.pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
+        tally.add(arm.move_line((px, py, z), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
         tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))
         arm.grip(st.release_width, min_steps=prm.release_settle_steps)
         tally.add(arm.move_line((px, py, travel), speed=prm.retreat_speed, settle=False))
 
     # go above the object, opening the fingers on the way
     arm.set_fingers(st.open_width)
-    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
+    pick_yaw = st.pick_yaw
+    r = tally.add(arm.move_line((px, py, travel), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
     if r.ik_failures:
-        return log("ik_failure", 0, Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
+        # near the arm's base the line there may leave the reachable postures although its end is reachable
+        # (with this closing direction or the one a quarter turn away, the retries' other grip): go there in
+        # joint space
+        for pick_yaw in (st.pick_yaw, st.pick_yaw + 0.5 * math.pi):
+            ik = arm.ik((px, py, travel), pick_yaw)
+            if ik.ok:
+                arm.move_joints(ik.q)
+                break
+        else:
+            return log("ik_failure", 0, Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
     held = False
     attempts = 0
     for attempt in range(prm.max_attempts):
         attempts = attempt + 1
-        yaw = st.pick_yaw if attempt == 0 else st.pick_yaw + (0.5 * math.pi if attempt % 2 else 0.0)
+        yaw = pick_yaw if attempt == 0 else pick_yaw + (0.5 * math.pi if attempt % 2 else 0.0)
         if attempt:
             tally.add(arm.move_line((px, py, travel), yaw, speed=prm.approach_speed, settle=False))
         arm.grip(st.open_width)

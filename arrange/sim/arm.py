@@ -405,6 +405,8 @@ class Arm:
             pb.resetJointState(self.body, f, width / 2, 0.0, physicsClientId=self.client)
         self.q_cmd = np.asarray(q_arm, dtype=float)
         self.yaw = self.tool_yaw()
+        # pointing down, q7 - q1 + yaw stays about this along any continuous motion (see `equivalent_yaw`)
+        self._yaw_const = float(self.q_cmd[6] - self.q_cmd[0] + self.yaw)
         self._command_arm(self.q_cmd)
         self._command_fingers(width / 2, self.params.finger_force)
 
@@ -654,7 +656,7 @@ class Arm:
             return MoveResult(False, 0, float(np.linalg.norm(self.tool_pos() - goal)), max(fails, 1), max_err)
         r = self._follow(np.array(qs), lambda s: a + s * (goal - a), goal, max(dist / speed, turn / p.turn_speed),
                          settle)
-        self.yaw = self.tool_yaw()
+        self._sync_yaw()
         return MoveResult(r.reached, r.steps, r.pos_error, 0, max_err, r.max_deviation)
 
     def move_joints(self, q: np.ndarray | tuple[float, ...]) -> MoveResult:
@@ -665,8 +667,15 @@ class Arm:
         n = max(2, int(math.ceil(float(np.abs(qt - q0).max()) / (0.5 * self.params.max_joint_step))))
         qs = np.array([q0 + (k / n) * (qt - q0) for k in range(n + 1)])
         r = self._follow(qs, lambda s: self.fk(q0 + s * (qt - q0))[:3, 3], self.fk(qt)[:3, 3], 0.0, True)
-        self.yaw = self.tool_yaw()
+        self._sync_yaw()
         return r
+
+    def _sync_yaw(self) -> None:
+        """After a motion that did not track the closing angle (joint space, a tilted hand): the angle of the
+        pose reached, unwrapped to agree with the wrist as lines keep it."""
+        y = self.tool_yaw()
+        k = round((self._yaw_const - (self.q_cmd[6] - self.q_cmd[0] + y)) / (2 * math.pi))
+        self.yaw = y + 2 * math.pi * k
 
     def ik_pose(self, pos: tuple[float, float, float], R: np.ndarray, tries: int = 40) -> IKResult:
         """Arm joints for any tool pose (`pos`, rotation `R`), FK-checked, the answer nearest the current joints:
