@@ -339,7 +339,9 @@ class StandUpLog:
     message: str = ""
 
 
-STAND_LIFT = 0.10  # m above the release height: where the tilted hand comes to above its spot, before lowering
+STAND_LIFT = 0.20  # m above the release height: where the tilted hand comes to above its spot, before lowering
+STAND_TURN_Z = 0.30  # m, the tool height the held object is lifted to before the hand turns sideways
+STAND_SWEEP_Z = 0.12  # m, the turn to (and back from) the sideways hand keeps the hand and the object this high
 STAND_RETREAT = 0.08  # m the sideways hand backs off along its fingers after letting go
 
 
@@ -368,7 +370,7 @@ def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None 
         arm.grip(st.open_width)
         arm.move_line((gx, gy, travel), speed=prm.retreat_speed, settle=False)
         return log("not_held", None, "the fingers closed on nothing")
-    arm.move_line((gx, gy, travel), speed=prm.approach_speed, settle=False)
+    arm.move_line((gx, gy, max(travel, STAND_TURN_Z)), speed=prm.approach_speed, settle=False)
     if arm.finger_gap() < prm.min_hold_gap:
         arm.grip(st.open_width)
         return log("not_held", None, "the object slipped out while lifting")
@@ -385,8 +387,8 @@ def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None 
         xt = sign * up  # the object's body (tool x, signed) upright
         Rt = np.column_stack([xt, np.cross(d, xt), d])
         high = arm.ik_pose((x, y, st.release_z + STAND_LIFT), Rt)
-        if not high.ok:
-            continue
+        if not high.ok or arm.joint_path_low(high.q) < STAND_SWEEP_Z:
+            continue  # out of reach, or the turn in joint space would sweep the hand or the object low
         keep = arm.q_cmd.copy()
         arm.q_cmd = np.asarray(high.q)
         low = arm.ik_pose((x, y, st.release_z), Rt, tries=0)
@@ -403,7 +405,7 @@ def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None 
         tp = arm.tool_pos()
         back = tp - STAND_RETREAT * d
         arm.move_pose((float(back[0]), float(back[1]), float(back[2])), Rt, speed=prm.retreat_speed)
-        arm.move_pose((float(back[0]), float(back[1]), travel), Rt, speed=prm.retreat_speed)
+        arm.move_pose((float(back[0]), float(back[1]), max(travel, STAND_TURN_Z)), Rt, speed=prm.retreat_speed)
         _hand_down(arm, prm)
         return log("stood", (x, y))
     # nowhere to stand it: put it back down where it lay
@@ -414,10 +416,11 @@ def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None 
 
 
 def _hand_down(arm: Arm, prm: ExecuteParams) -> None:
-    """From wherever the hand points, turn it to point down at the same tool point (in joint space)."""
+    """From wherever the hand points, turn it to point down at the same tool point: in joint space when that
+    keeps the hand high, else turning about one axis in place."""
     x, y, z = (float(v) for v in arm.tool_pos())
     ik = arm.ik((x, y, z), math.atan2(y, x))
-    if ik.ok:
+    if ik.ok and arm.joint_path_low(ik.q) >= STAND_SWEEP_Z:
         arm.move_joints(ik.q)
     else:
         arm.move_pose((x, y, z), down_matrix(math.atan2(y, x)), speed=prm.retreat_speed)

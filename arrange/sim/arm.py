@@ -677,6 +677,21 @@ class Arm:
         k = round((self._yaw_const - (self.q_cmd[6] - self.q_cmd[0] + y)) / (2 * math.pi))
         self.yaw = y + 2 * math.pi * k
 
+    def joint_path_low(self, q: np.ndarray | tuple[float, ...], samples: int = 24) -> float:
+        """The lowest height a straight joint-space move to `q` takes the tool point, the hand behind it (10 cm up
+        the tool axis, and 10 cm either way along the closing direction there) and the ends of an object held
+        across the closing direction (5 cm along the tool's x axis), by forward kinematics: what `move_joints`
+        would sweep, checked before it moves."""
+        q0 = self.q_cmd
+        qt = np.asarray(q, dtype=float)
+        offsets = np.array([[0, 0, 0], [0, 0, -0.1], [0, 0.1, -0.1], [0, -0.1, -0.1], [0.05, 0, 0], [-0.05, 0, 0]])
+        low = math.inf
+        for k in range(samples + 1):
+            T = self.fk(q0 + (k / samples) * (qt - q0))
+            pts = T[:3, 3] + offsets @ T[:3, :3].T
+            low = min(low, float(pts[:, 2].min()))
+        return low
+
     def ik_pose(self, pos: tuple[float, float, float], R: np.ndarray, tries: int = 40) -> IKResult:
         """Arm joints for any tool pose (`pos`, rotation `R`), FK-checked, the answer nearest the current joints:
         started from them and from `tries` postures scattered about them in a fixed order (the same answer every
