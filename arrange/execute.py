@@ -341,7 +341,8 @@ class StandUpLog:
 
 STAND_LIFT = 0.20  # m above the release height: where the tilted hand comes to above its spot, before lowering
 STAND_TURN_Z = 0.30  # m, the tool height the held object is lifted to before the hand turns sideways
-STAND_SWEEP_Z = 0.12  # m, the turn to (and back from) the sideways hand keeps the hand and the object this high
+STAND_SWEEP_Z = 0.105  # m, the turn to (and back from) the sideways hand keeps the hand and the object this
+# high: a centimetre over the tallest piece on the board
 STAND_RETREAT = 0.08  # m the sideways hand backs off along its fingers after letting go
 
 

@@ -42,7 +42,7 @@ HAND_HALF_WIDTH = 0.021  # m, the hand's lowest part across its closing directio
 HAND_HALF_LENGTH = 0.104  # m, and along it
 SPOT_RADII = (0.34, 0.62)  # m from the arm's base: where the sideways hand reaches down to the table
 SPOT_STEP = 0.02  # m between candidate spots
-SPOTS_OFFERED = 8
+SPOTS_OFFERED = 16  # per side
 TRAVEL_MARGIN = 0.12  # m above the scene's tallest kind: the height the hand carries at
 
 
