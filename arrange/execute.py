@@ -16,9 +16,12 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Literal, Protocol
 
+import numpy as np
+
 from arrange.plan import PickPlace, Plan, Transit
-from arrange.sim.arm import Arm, MoveResult
+from arrange.sim.arm import Arm, MoveResult, down_matrix
 from arrange.sim.world import World
+from arrange.standup import StandUp
 
 Outcome = Literal["placed", "grasped", "reached", "dropped", "ik_failure"]
 OUTCOMES: tuple[str, ...] = ("placed", "grasped", "reached", "dropped", "ik_failure")
@@ -220,21 +223,31 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
 
     def put_back(z: float) -> None:
         """Carry the held object back above its pick point at tool height z, lower it there and let go."""
-        tally.add(arm.move_line((px, py, z), st.pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
+        tally.add(arm.move_line((px, py, z), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
         tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))
         arm.grip(st.release_width, min_steps=prm.release_settle_steps)
         tally.add(arm.move_line((px, py, travel), speed=prm.retreat_speed, settle=False))
 
     # go above the object, opening the fingers on the way
     arm.set_fingers(st.open_width)
-    r = tally.add(arm.move_line((px, py, travel), st.pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
+    pick_yaw = st.pick_yaw
+    r = tally.add(arm.move_line((px, py, travel), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
     if r.ik_failures:
-        return log("ik_failure", 0, Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
+        # near the arm's base the line there may leave the reachable postures although its end is reachable
+        # (with this closing direction or the one a quarter turn away, the retries' other grip): go there in
+        # joint space
+        for pick_yaw in (st.pick_yaw, st.pick_yaw + 0.5 * math.pi):
+            ik = arm.ik((px, py, travel), pick_yaw)
+            if ik.ok:
+                arm.move_joints(ik.q)
+                break
+        else:
+            return log("ik_failure", 0, Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
     held = False
     attempts = 0
     for attempt in range(prm.max_attempts):
         attempts = attempt + 1
-        yaw = st.pick_yaw if attempt == 0 else st.pick_yaw + (0.5 * math.pi if attempt % 2 else 0.0)
+        yaw = pick_yaw if attempt == 0 else pick_yaw + (0.5 * math.pi if attempt % 2 else 0.0)
         if attempt:
             tally.add(arm.move_line((px, py, travel), yaw, speed=prm.approach_speed, settle=False))
         arm.grip(st.open_width)
@@ -314,3 +327,107 @@ def _release(arm: Arm, st: PickPlace, prm: ExecuteParams, tally: _Tally) -> bool
         turn = prm.release_wiggle * (1 if k % 2 == 0 else -1)
         tally.add(arm.move_line((x, y, z), arm.yaw + turn, speed=prm.place_speed))
     return arm.finger_gap() >= st.release_width - prm.release_tolerance
+
+
+StandOutcome = Literal["stood", "not_held", "no_ik", "dropped"]
+
+
+@dataclass(frozen=True)
+class StandUpLog:
+    """What happened in one stand-up move: `stood` (set down upright at `spot` and let go), `not_held` (the grip
+    closed on nothing), `no_ik` (no spot offered could be reached with the hand sideways: put back down where it
+    was gripped), `dropped` (lost on the way); `message` says why for people."""
+
+    outcome: StandOutcome
+    spot: tuple[float, float] | None
+    steps: int
+    sim_seconds: float
+    message: str = ""
+
+
+STAND_LIFT = 0.20  # m above the release height: where the tilted hand comes to above its spot, before lowering
+STAND_TURN_Z = 0.30  # m, the tool height the held object is lifted to before the hand turns sideways
+STAND_SWEEP_Z = 0.105  # m, the turn to (and back from) the sideways hand keeps the hand and the object this
+# high: a centimetre over the tallest piece on the board
+STAND_RETREAT = 0.08  # m the sideways hand backs off along its fingers after letting go
+
+
+def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None = None) -> StandUpLog:
+    """Grip a lying object across its body, lift it, turn the hand sideways with the object's foot down above the
+    first reachable spot of `st.spots`, lower it onto the table, let go and back off; the hand ends pointing down
+    at travel height. Whether the object was held is judged from the finger gap alone."""
+    prm = prm or ExecuteParams()
+    t0, s0 = world.sim_time, world.steps
+
+    def log(outcome: StandOutcome, spot: tuple[float, float] | None = None, msg: str = "") -> StandUpLog:
+        return StandUpLog(outcome, spot, world.steps - s0, world.sim_time - t0, msg)
+
+    gx, gy, gz = st.grip
+    travel = st.travel_z
+    arm.set_fingers(st.open_width)
+    r = arm.move_line((gx, gy, travel), st.yaw, speed=prm.transit_speed, settle=False, arc=True)
+    if r.ik_failures:
+        return log("no_ik", None, "no IK above the lying object")
+    arm.grip(st.open_width)
+    r = arm.move_line((gx, gy, gz), st.yaw, speed=prm.approach_speed)
+    if r.ik_failures:
+        return log("no_ik", None, "no IK at the grip on the lying object")
+    g = arm.grip(0.0, min_steps=prm.grip_settle_steps)
+    if g.gap < prm.min_hold_gap:
+        arm.grip(st.open_width)
+        arm.move_line((gx, gy, travel), speed=prm.retreat_speed, settle=False)
+        return log("not_held", None, "the fingers closed on nothing")
+    arm.move_line((gx, gy, max(travel, STAND_TURN_Z)), speed=prm.approach_speed, settle=False)
+    if arm.finger_gap() < prm.min_hold_gap:
+        arm.grip(st.open_width)
+        return log("not_held", None, "the object slipped out while lifting")
+    # the object's body lies along the tool's x axis, one way or the other: that decides which way the hand turns
+    R = arm.fk(arm.q_cmd)[:3, :3]
+    sign = 1 if st.axis[0] * R[0, 0] + st.axis[1] * R[1, 0] >= 0 else -1
+    up = np.array([0.0, 0.0, 1.0])
+    for spot in st.spots:
+        if spot.side != sign:
+            continue
+        x, y = spot.xy
+        b = math.atan2(y, x)
+        d = np.array([-math.sin(b), math.cos(b), 0.0]) * sign  # the fingers' direction, sideways
+        xt = sign * up  # the object's body (tool x, signed) upright
+        Rt = np.column_stack([xt, np.cross(d, xt), d])
+        high = arm.ik_pose((x, y, st.release_z + STAND_LIFT), Rt)
+        if not high.ok or arm.joint_path_low(high.q) < STAND_SWEEP_Z:
+            continue  # out of reach, or the turn in joint space would sweep the hand or the object low
+        keep = arm.q_cmd.copy()
+        arm.q_cmd = np.asarray(high.q)
+        low = arm.ik_pose((x, y, st.release_z), Rt, tries=0)
+        arm.q_cmd = keep
+        if not low.ok:
+            continue
+        arm.move_joints(high.q)
+        if arm.finger_gap() < prm.min_hold_gap:
+            arm.grip(st.open_width)
+            _hand_down(arm, prm)
+            return log("dropped", None, "the object fell while the hand turned")
+        arm.move_pose((x, y, st.release_z), Rt, speed=prm.place_speed)
+        arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+        tp = arm.tool_pos()
+        back = tp - STAND_RETREAT * d
+        arm.move_pose((float(back[0]), float(back[1]), float(back[2])), Rt, speed=prm.retreat_speed)
+        arm.move_pose((float(back[0]), float(back[1]), max(travel, STAND_TURN_Z)), Rt, speed=prm.retreat_speed)
+        _hand_down(arm, prm)
+        return log("stood", (x, y))
+    # nowhere to stand it: put it back down where it lay
+    arm.move_line((gx, gy, gz + 0.003), speed=prm.place_speed)
+    arm.grip(st.open_width, min_steps=prm.release_settle_steps)
+    arm.move_line((gx, gy, travel), speed=prm.retreat_speed, settle=False)
+    return log("no_ik", None, "no spot offered could be reached with the hand sideways; put back")
+
+
+def _hand_down(arm: Arm, prm: ExecuteParams) -> None:
+    """From wherever the hand points, turn it to point down at the same tool point: in joint space when that
+    keeps the hand high, else turning about one axis in place."""
+    x, y, z = (float(v) for v in arm.tool_pos())
+    ik = arm.ik((x, y, z), math.atan2(y, x))
+    if ik.ok and arm.joint_path_low(ik.q) >= STAND_SWEEP_Z:
+        arm.move_joints(ik.q)
+    else:
+        arm.move_pose((x, y, z), down_matrix(math.atan2(y, x)), speed=prm.retreat_speed)

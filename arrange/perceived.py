@@ -36,6 +36,29 @@ class Piece:
 
 
 @dataclass(frozen=True)
+class Lying:
+    """An object lying on its side, as the top view shows it: the centre of its base end (the higher end, where
+    a chess piece's weighted foot is), the unit direction from there along its body, its length and width."""
+
+    base: tuple[float, float]
+    axis: tuple[float, float]
+    length: float
+    width: float
+    tops: tuple[float, ...] = ()  # its highest point above the support in equal bands from the foot to the top
+
+    def point(self, s: float) -> tuple[float, float]:
+        """The world xy `s` metres from the base end along the body."""
+        return (self.base[0] + s * self.axis[0], self.base[1] + s * self.axis[1])
+
+    def top_at(self, s: float) -> float:
+        """Its highest point above the support `s` metres from the foot (0 when not measured)."""
+        if not self.tops:
+            return 0.0
+        k = int(s / self.length * len(self.tops))
+        return self.tops[min(max(k, 0), len(self.tops) - 1)]
+
+
+@dataclass(frozen=True)
 class UnknownObject:
     """A blob that could not be classified with confidence (or is only partly visible), never guessed."""
 
@@ -47,6 +70,7 @@ class UnknownObject:
     best_guess: str
     confidence: float
     partial: bool = False
+    lying: Lying | None = None  # it looks like an object lying on its side (one that can be stood up)
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -22,18 +22,18 @@ import numpy as np
 
 from arrange import verify
 from arrange.camera import CameraSpec, Frame, project
-from arrange.execute import ExecuteParams, StepLog, execute
+from arrange.execute import ExecuteParams, StepLog, execute, run_stand_up, run_transit
 from arrange.faults import Fault, parse_faults, plan_faults
 from arrange.perceived import NothingToMove, PerceptionError, Pieces, UnknownObjects
 from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
 from arrange.problem import ANY_TYPE
-from arrange.runs import DemoConfig, DemoResult, FaultReport, MoveRecord, Notice, RoundRecord, Seeds
+from arrange.runs import STOOD_UP, DemoConfig, DemoResult, FaultReport, MoveRecord, Notice, RoundRecord, Seeds
 from arrange.scenes import SCENES, task_of
 from arrange.scenes.problems import PerceivedProblem
 from arrange.scenes.rig import overhead_camera
-from arrange.scenes.spec import SceneSpec
+from arrange.scenes.spec import SceneSpec, Slot
 from arrange.scenes.task import Region, Stage, Task
 from arrange.sim import belt
 from arrange.sim.arm import Arm
@@ -42,9 +42,11 @@ from arrange.sim.faults import Injector
 from arrange.sim.scene import BuiltScene, build
 from arrange.sim.world import World
 from arrange.solver import SolveControl, SolveParams, solve
+from arrange.standup import NoRoom, plan_stand_up
 
 PARK_SETTLE_STEPS = 30
 SCENE_SETTLE_STEPS = 30
+MAX_STAND_UPS = 4  # lying objects stood up per repair round at most
 FRAME_RETRIES = 3  # a frame that fails its sanity check is taken again this many times at most
 
 Callback = Callable[..., None]
@@ -100,6 +102,14 @@ class _Run:
         self.replan = False  # a move went wrong: end the round, read the scene afresh, plan again
         self.moves_this_round = 0
         self.last_frame: Frame | None = None
+        self.round_moves: tuple[PickPlace, ...] = ()  # the pick-and-place steps of the round being executed
+        self.travel_z = 0.0  # and its travel height
+        self.hidden_above = max(k.height for k in spec.kinds.values()) + HIDDEN_ABOVE
+
+    def later(self, st: PickPlace) -> tuple[PickPlace, ...]:
+        """The round's moves after `st`."""
+        k = next((i for i, m in enumerate(self.round_moves) if m is st), len(self.round_moves))
+        return self.round_moves[k + 1:]
 
     def notice(self, kind: str, text: str) -> None:
         self.notices.append(Notice(len(self.moves), self.world.sim_time, kind, text))
@@ -110,25 +120,96 @@ class _Run:
         scenes that start from a position)."""
         return bool(self.spec.extras.get("occupancy"))
 
-    def still_as_planned(self, st: PickPlace) -> str:
-        """A fresh look before a move (the arm above the previous slot, out of the way of most of the view): is
-        the object to pick still where it was seen, and is its slot still free? "" when so or when the arm
-        hides the spot, else what changed."""
+    def still_as_planned(self, st: PickPlace, later: Sequence[PickPlace] = ()) -> str:
+        """A fresh look before a move (the arm above the previous slot): is the object to pick still where it was
+        seen, and are the slots of this move and of the round's later moves still free? When the arm hides this
+        move's pick point or slot, it steps out of the view for a second look. "" when so, else what changed."""
         pieces = self.perceive()
         frame = self.last_frame
         assert frame is not None
+        slot = self.slot_named(st.slot)
+        if _hidden(frame, st.pick, self.hidden_above) or _hidden(frame, slot.pos, self.hidden_above):
+            self.step_aside(st, slot)
+            pieces = self.perceive()
+            frame = self.last_frame
+            assert frame is not None
+            if _hidden(frame, st.pick, self.hidden_above) or _hidden(frame, slot.pos, self.hidden_above):
+                self.notice("look", "the arm still hid them: it looked again from the park pose")
+                run_transit(self.world, self.arm, park_transit(PARK_SETTLE_STEPS))
+                pieces = self.perceive()
+                frame = self.last_frame
+                assert frame is not None
+                travel = st.travel_z if st.travel_z > 0 else self.travel_z
+                run_transit(self.world, self.arm, unpark_transit((st.pick[0], st.pick[1], travel)))
         there = any(math.hypot(p.xy[0] - st.pick[0], p.xy[1] - st.pick[1]) < PICK_MOVED
                     and (p.type == st.type or p.occluded) for p in pieces.pieces)
-        if not there and not _hidden(frame, st.pick):
+        if not there and not _hidden(frame, st.pick, self.hidden_above):
             return f"the {st.type} to pick is no longer at ({st.pick[0]:.3f}, {st.pick[1]:.3f})"
-        slot = next(s for s in self.spec.slots if s.name == st.slot)
         seen = [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
-        inside = [xy for xy in seen
-                  if abs(xy[0] - slot.pos[0]) <= slot.size[0] / 2 and abs(xy[1] - slot.pos[1]) <= slot.size[1] / 2
-                  and math.hypot(xy[0] - st.pick[0], xy[1] - st.pick[1]) >= PICK_MOVED]
-        if inside:
-            return f"slot {slot.name} is no longer free"
+        picks: list[tuple[float, float, float]] = []
+        for k, step in enumerate((st, *later)):
+            picks.append(step.pick)  # what the moves up to this one take away leaves its spot free
+            slot = self.slot_named(step.slot)
+            if k and _hidden(frame, slot.pos, self.hidden_above):
+                continue  # a later look sees it
+            inside = [xy for xy in seen
+                      if abs(xy[0] - slot.pos[0]) <= slot.size[0] / 2 and abs(xy[1] - slot.pos[1]) <= slot.size[1] / 2
+                      and all(math.hypot(xy[0] - q[0], xy[1] - q[1]) >= PICK_MOVED for q in picks)]
+            if inside:
+                return f"slot {slot.name} is no longer free"
         return ""
+
+    def slot_named(self, name: str) -> Slot:
+        return next(s for s in self.spec.slots if s.name == name)
+
+    def stand_up(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
+        """Stand up the objects perception sees lying on their side (one at a time, each planned from a fresh
+        reading), so that they can be typed and planned; returns the reading after the last. One that cannot be
+        stood up now (a neighbour in the way) is tried again in the next round, when the others have moved."""
+        failed: list[tuple[float, float]] = []
+        for _ in range(MAX_STAND_UPS):
+            lying = [u for u in pieces.unknown if u.lying is not None
+                     and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in failed)]
+            if not lying:
+                break
+            u = lying[0]
+            try:
+                st = plan_stand_up(u, pieces, self.spec)
+            except NoRoom as e:
+                self.notice("move", f"cannot stand up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {e}")
+                failed.append(u.xy)
+                continue
+            self.check_stop()
+            t0 = time.perf_counter()
+            if self.parked:
+                run_transit(self.world, self.arm, unpark_transit((st.grip[0], st.grip[1], st.travel_z)))
+                self.parked = False
+            log = run_stand_up(self.world, self.arm, st)
+            self.clock.add("execute", time.perf_counter() - t0)
+            if log.outcome != "stood":
+                self.notice("move", f"standing up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {log.message}")
+                failed.append(u.xy)
+            mr = MoveRecord(len(self.moves), rnd, section, -1, -1, "", "(lying)", (float(u.xy[0]), float(u.xy[1])),
+                            STOOD_UP if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds)
+            self.moves.append(mr)
+            if self.on_move is not None:
+                self.on_move(len(self.moves), len(self.moves), mr)
+            self.last = None
+            self.park()
+            pieces = self.perceive()
+            self.last = pieces
+        return pieces
+
+    def step_aside(self, st: PickPlace, slot: Slot) -> None:
+        """Swing the arm about its base, at travel height, to the side farther from the next move's spots (the
+        arm over a neighbouring spot hides them from the camera)."""
+        self.notice("look", "the arm hid the next move's spots: it stepped aside for a second look")
+        x, y, z = (float(v) for v in self.arm.tool_pos())
+        r, b = math.hypot(x, y), math.atan2(y, x)
+        spots = (st.pick, slot.pos)
+        cands = [(r * math.cos(b + d), r * math.sin(b + d)) for d in (ASIDE_TURN, -ASIDE_TURN)]
+        ax, ay = max(cands, key=lambda c: min(math.hypot(c[0] - q[0], c[1] - q[1]) for q in spots))
+        self.arm.move_line((ax, ay, z), speed=ExecuteParams().transit_speed, settle=False, arc=True)
 
     def check_stop(self) -> None:
         """Raise `Interrupted` when a stop was asked (checked between moves and between rounds)."""
@@ -209,6 +290,7 @@ class _Run:
         if self.parked:
             plan = plan.after(unpark_transit(plan.start))
             self.parked = False
+        self.round_moves, self.travel_z = plan.moves, plan.travel_z
         t0 = time.perf_counter()
         frames0 = self.clock.t.get("frames", 0.0)
         self.last = None
@@ -258,9 +340,10 @@ class _Watch:
         run = self.run
         if run.injector is not None:
             run.injector.before_move(len(run.moves))
-        if not run.strict or not run.moves_this_round:
+        # the round's first move follows a fresh reading; a run told to expect faults looks again all the same
+        if not run.strict or not (run.moves_this_round or run.cfg.faults):
             return ""
-        why = run.still_as_planned(step)
+        why = run.still_as_planned(step, run.later(step))
         if why:
             run.notice("reading", f"before move {len(run.moves) + 1}: {why}")
             run.replan = True
@@ -272,22 +355,23 @@ class _Watch:
             self.run.injector.carrying(len(self.run.moves), arm)
 
 
+ASIDE_TURN = 0.4  # rad about the base: how far the arm swings aside for a look at the spots it hid
 PICK_MOVED = 0.015  # m, an object seen this far from its pick point has moved since the plan was made
-HIDDEN_ABOVE = 0.15  # m, something this far above the table at a spot (the arm) hides it from the camera
+HIDDEN_ABOVE = 0.015  # m above the scene's tallest kind: something this high over a spot (the arm) hides it
 
 
 HIDDEN_RADIUS = 0.04  # m, around a spot: the arm above any of it may hide or cut the object standing there
 
 
-def _hidden(frame: Frame, xyz: tuple[float, float, float]) -> bool:
-    """Whether the camera's view of a spot (a disc around a world point) is blocked by something well above it
-    (the arm)."""
+def _hidden(frame: Frame, xyz: tuple[float, float, float], above: float) -> bool:
+    """Whether the camera's view of a spot (a disc around a world point) is blocked by something more than `above`
+    over it (the arm: higher than any object)."""
     rim = [(xyz[0] + HIDDEN_RADIUS * math.cos(a), xyz[1] + HIDDEN_RADIUS * math.sin(a), xyz[2])
            for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False)]
     pr = project([xyz, *rim], frame.spec)
     h, w = frame.depth.shape
     for (u, v), d in zip(np.rint(pr.uv).astype(int), pr.depth, strict=True):
-        if not (0 <= u < w and 0 <= v < h) or frame.depth[v, u] < d - HIDDEN_ABOVE:
+        if not (0 <= u < w and 0 <= v < h) or frame.depth[v, u] < d - above:
             return True
     return False
 
@@ -455,6 +539,9 @@ def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: s
     for rnd in range(run.cfg.repair_rounds + 1 + len(extra)):
         run.check_stop()
         plan_spec = run.usable_spec(without_filled=stage.fresh_slots and not run.strict)
+        if rnd > 0 and run.strict and any(u.lying is not None for u in pieces.unknown):
+            say(f"{prefix}stand up")
+            pieces = run.stand_up(pieces, rnd, stage.section)
         if rnd > 0:
             reading = run.task.read(pieces)
             if (last and reading.correct) or not _still_to_do(plan_spec, pieces, stage, run.task):
