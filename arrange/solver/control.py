@@ -102,15 +102,20 @@ class SolveControl:
                 dual = float(e.data_out.mip_dual_bound)
                 self.update(stage, bound=dual if math.isfinite(dual) else None)
 
-        events = [h.cbMipInterrupt] if mip else [h.cbSimplexInterrupt, h.cbIpmInterrupt]
+        return subscribe([h.cbMipInterrupt] if mip else [h.cbSimplexInterrupt, h.cbIpmInterrupt], on_interrupt)
+
+
+def subscribe(events: list[Any], handler: Callable[[Any], None]) -> Callable[[], None]:
+    """Subscribe `handler` to each of a HiGHS instance's callback `events`; returns the function that
+    unsubscribes it again."""
+    for ev in events:
+        ev.subscribe(handler)
+
+    def unsubscribe() -> None:
         for ev in events:
-            ev.subscribe(on_interrupt)
+            ev.unsubscribe(handler)
 
-        def unsubscribe() -> None:
-            for ev in events:
-                ev.unsubscribe(on_interrupt)
-
-        return unsubscribe
+    return unsubscribe
 
 
 def stopped(control: SolveControl | None) -> bool:

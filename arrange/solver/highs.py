@@ -14,7 +14,7 @@ from typing import Any
 import highspy
 import numpy as np
 
-from arrange.solver.control import SolveControl, stopped
+from arrange.solver.control import SolveControl, stopped, subscribe
 from arrange.solver.linalg import segment_dot
 from arrange.solver.params import SolveParams
 
@@ -73,15 +73,7 @@ def interrupt_at(h: highspy.Highs, deadline: float | None) -> Callable[[], None]
     def on_interrupt(e: Any) -> None:
         e.interrupt(deadline is not None and time.perf_counter() > deadline)
 
-    events = [h.cbMipInterrupt, h.cbSimplexInterrupt]
-    for ev in events:
-        ev.subscribe(on_interrupt)
-
-    def unsubscribe() -> None:
-        for ev in events:
-            ev.unsubscribe(on_interrupt)
-
-    return unsubscribe
+    return subscribe([h.cbMipInterrupt, h.cbSimplexInterrupt], on_interrupt)
 
 
 def add_rows(h: highspy.Highs, lower: np.ndarray, upper: np.ndarray, starts: np.ndarray, index: np.ndarray,
