@@ -47,9 +47,16 @@ def check(problem: Problem, tour: Tour) -> TourCheck:
     pos = problem.start
     cost = 0.0
     for k, mv in enumerate(tour):
-        if not _well_formed(k, mv, n, m, errors):
+        if not isinstance(mv, Move):
+            errors.append(f"tour[{k}]: not a Move: {mv!r}")
             continue
         i, p = mv.item, mv.placeholder
+        if not 0 <= i < n:
+            errors.append(f"tour[{k}]: item {i} out of range 0..{n - 1}")
+            continue
+        if not 0 <= p < m:
+            errors.append(f"tour[{k}]: placeholder {p} out of range 0..{m - 1}")
+            continue
         item, ph = problem.items[i], problem.placeholders[p]
         if i in seen_items:
             errors.append(f"tour[{k}]: item {i} moved twice")
@@ -71,20 +78,6 @@ def check(problem: Problem, tour: Tour) -> TourCheck:
     return TourCheck(not errors, cost, tuple(errors))
 
 
-def _well_formed(k: int, mv: object, n: int, m: int, errors: list[str]) -> bool:
-    """Whether tour[k] is a Move between an existing item and an existing placeholder (else say why)."""
-    if not isinstance(mv, Move):
-        errors.append(f"tour[{k}]: not a Move: {mv!r}")
-        return False
-    if not 0 <= mv.item < n:
-        errors.append(f"tour[{k}]: item {mv.item} does not exist (items are 0..{n - 1})")
-        return False
-    if not 0 <= mv.placeholder < m:
-        errors.append(f"tour[{k}]: placeholder {mv.placeholder} does not exist (placeholders are 0..{m - 1})")
-        return False
-    return True
-
-
 # --- rearrangement: items that stand on placeholders -----------------------------------------------
 
 
@@ -102,9 +95,16 @@ def _check_rearrangement(problem: Problem, tour: Tour) -> TourCheck:
     arm = problem.start
     cost = 0.0
     for k, mv in enumerate(tour):
-        if not _well_formed(k, mv, n, m, errors):
+        if not isinstance(mv, Move):
+            errors.append(f"tour[{k}]: not a Move: {mv!r}")
             continue
         i, p = mv.item, mv.placeholder
+        if not 0 <= i < n:
+            errors.append(f"tour[{k}]: item {i} does not exist (items are 0..{n - 1})")
+            continue
+        if not 0 <= p < m:
+            errors.append(f"tour[{k}]: placeholder {p} does not exist (placeholders are 0..{m - 1})")
+            continue
         item, ph = problem.items[i], problem.placeholders[p]
         if p in holder:
             errors.append(f"tour[{k}]: item {i} onto placeholder {p}, which is occupied by item {holder[p]}")
