@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from arrange.datasets import path
 from arrange.problem import Item, Placeholder, Problem, ProblemError, dumps, from_dict, load, save
 from arrange.solver import Move, SolveParams, SolverError, check, solve
 from arrange.solver.rearrange.samples import random_problems
@@ -250,9 +251,26 @@ def test_chess_reset_heuristic_and_greedy(data_dir: Path):
     assert check(p, h.tour).feasible and h.cost <= g.cost + 1e-9 and h.bound <= h.cost + 1e-9
 
 
+def test_mip_starts_from_the_best_direct_plan():
+    """The mip first solves the model without buffers (each piece moves once, straight to its square): on a
+    32-piece reset that phase proves its optimum quickly, and the answer within the limit is never worse."""
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver.rearrange.events import EventModel
+    from arrange.solver.rearrange.layout import Layout
+    from arrange.solver.rearrange.mip import solve_events
+
+    fin = final_placement(path("rearrange", "games", "legal_1750.pgn"))
+    p = rearrangement_problem(fin, START_PLACEMENT, 0.1, "legal_reset").problem
+    direct = solve_events(EventModel(Layout(p), 0), SolveParams(method="mip"), None, None)
+    assert direct.proven and direct.tour is not None
+    sol = solve(p, SolveParams(method="mip", time_limit=8.0))
+    assert sol.stats.counts["direct_proven"] == 1.0
+    assert check(p, sol.tour).feasible and sol.cost <= direct.cost + 1e-9
+    assert sol.bound <= sol.cost + 1e-9
+
+
 def test_time_limit_gives_feasible_with_bound():
     """Stopped before a proof, the mip answers feasible with a bound below the cost and a positive gap."""
-    from arrange.datasets import path
     from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
 
     fin = final_placement(path("rearrange", "games", "evergreen_1852.pgn"))
@@ -264,7 +282,6 @@ def test_time_limit_gives_feasible_with_bound():
 
 def test_stopped_before_any_lp_still_has_a_finite_bound():
     """With no time for the model's first LP, the answer is still feasible with a finite bound below the cost."""
-    from arrange.datasets import path
     from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
 
     fin = final_placement(path("rearrange", "games", "evergreen_1852.pgn"))

@@ -138,17 +138,32 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
                    stats)
 
 
+DIRECT_SHARE = 0.4  # of the time left: the first phase, on plans that pass nothing through a buffer
+
+
 def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
+    """Two phases: the model without buffer copies (every item moves at most once, straight to its end) gives a
+    good plan quickly; the full model then starts from it and proves (or bounds) over plans through buffers too.
+    The first phase's bound holds for direct plans only and is never reported."""
+    from arrange.solver.check import check
     from arrange.solver.rearrange.events import EventModel
     from arrange.solver.rearrange.mip import solve_events
 
     k = buffer_uses(layout.problem, params)
     budget = None if deadline is None else time.perf_counter() + 0.1 * (deadline - time.perf_counter())
     start = start_plan(layout, budget) if params.warm_start else None
+    stats: dict[str, float] = {"buffer_uses": float(k)}
+    if k > 0:
+        now = time.perf_counter()
+        first = now + DIRECT_SHARE * (deadline - now) if deadline is not None else None
+        direct = solve_events(EventModel(layout, 0), params, start, first)
+        stats["direct_seconds"] = time.perf_counter() - now
+        stats["direct_proven"] = float(direct.proven)
+        if direct.tour is not None and (start is None or direct.cost < check(layout.problem, start).cost - 1e-9):
+            start = direct.tour
     model = EventModel(layout, k)
     res = solve_events(model, params, start, deadline)
-    stats = dict(res.stats)
-    stats["buffer_uses"] = float(k)
+    stats.update(res.stats)
     scope = f"each item moves at most twice, each placeholder holds at most {k} item(s) in passing"
     if res.infeasible:
         return _Answer(None, "infeasible", math.inf, f"no plan in which {scope}", stats)
