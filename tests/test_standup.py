@@ -48,6 +48,33 @@ def test_round_or_tall_blobs_are_not_read_as_lying() -> None:
     assert lying_pose(tall) is None
 
 
+def _prism_points(ang: float, lying: bool) -> np.ndarray:
+    """Top-view points of the packing scene's hexagonal prism (3.2 cm long, 2.8 cm across flats), lying on a
+    flat face along `ang` or standing."""
+    rng = np.random.default_rng(3)
+    r = 0.014 / math.cos(math.pi / 6)
+    if lying:
+        t = rng.uniform(0.0, 0.032, 3000)
+        w = rng.uniform(-r, r, 3000)
+        h = np.where(np.abs(w) <= r / 2, 0.028, 0.014 + 0.014 * (r - np.abs(w)) / (r / 2))
+        u = np.array([math.cos(ang), math.sin(ang)])
+        xy = np.array([0.5, 0.1]) + t[:, None] * u + w[:, None] * np.array([-u[1], u[0]])
+        return np.column_stack([xy, h])
+    a, rr = rng.uniform(0, 2 * math.pi, 3000), 0.014 * np.sqrt(rng.uniform(0, 1, 3000))
+    return np.column_stack([0.5 + rr * np.cos(a), 0.1 + rr * np.sin(a), np.full(3000, 0.032)])
+
+
+@pytest.mark.parametrize("ang", [0.2, 1.9])
+def test_a_lying_prism_as_wide_as_long_is_read_by_its_top_strip(ang: float) -> None:
+    """A hexagonal prism on its side is about as wide as long from above; the flat strip along its top gives its
+    axis. Standing, its top is a whole hexagon: no lying reading."""
+    ly = lying_pose(_prism_points(ang, True))
+    assert ly is not None
+    assert abs(ly.axis[0] * math.cos(ang) + ly.axis[1] * math.sin(ang)) > 0.99
+    assert abs(ly.length - 0.032) < 0.003
+    assert lying_pose(_prism_points(ang, False)) is None
+
+
 def _scene():  # type: ignore[no-untyped-def]
     from arrange.pipeline import prepare
     from arrange.runs import DemoConfig

@@ -1,7 +1,8 @@
 """Objects lying on their side: from an unclassified detection's points, which way it points and where its foot is.
 
 A dropped or knocked-over object shows as a low, elongated blob that matches no upright type. The principal axis
-of its top-view points gives its direction and length; the higher end is its base (a chess piece's foot is its
+of its top-view points gives its direction and length (for a body about as wide as long, the axis of its flat top
+strip); the higher end is its base (a chess piece's foot is its
 widest part, a prism's two ends are alike). That is all a stand-up move needs: its type is read once it stands.
 """
 
@@ -12,11 +13,13 @@ import numpy as np
 from arrange.perceived import Lying
 
 MIN_ELONGATION = 1.15  # length over width of the top view: rounder blobs are not read as lying
-LENGTH_RANGE = (0.03, 0.10)  # m, the objects of the scenes, from a packing cylinder to a king
+LENGTH_RANGE = (0.025, 0.10)  # m, the objects of the scenes, from a packing cross (3 cm) to a king
 MAX_HEIGHT = 0.040  # m, a lying object rises at most this far above its support (the widest foot: 3.6 cm; a pawn
 # standing is 4.5 cm tall)
 END_FRACTION = 0.3  # the share of the length at each end compared for height
 PROFILE_BANDS = 10  # bands along the body in which its highest point is measured
+RIDGE_DEPTH = 0.002  # m: the points this close to the highest make the top strip of a wide lying body
+RIDGE_ELONGATION = 1.4  # length over width of that strip (a prism's top face: 3.2 x 1.6 cm)
 
 
 def lying_pose(points: np.ndarray) -> Lying | None:
@@ -29,15 +32,20 @@ def lying_pose(points: np.ndarray) -> Lying | None:
     if float(np.percentile(h, 98)) > MAX_HEIGHT:
         return None
     c = xy.mean(axis=0)
-    cov = np.cov((xy - c).T)
-    vals, vecs = np.linalg.eigh(cov)
-    u = vecs[:, 1]
-    t = (xy - c) @ u
-    w = (xy - c) @ vecs[:, 0]
-    t0, t1 = float(np.percentile(t, 1)), float(np.percentile(t, 99))
-    w0, w1 = float(np.percentile(w, 1)), float(np.percentile(w, 99))
-    length, width = t1 - t0, w1 - w0
-    if not (LENGTH_RANGE[0] <= length <= LENGTH_RANGE[1]) or length < MIN_ELONGATION * width:
+    u = _major_axis(xy)
+    length, width, t, t0, t1 = _extent(xy, c, u)
+    if length < MIN_ELONGATION * width:
+        # as long as it is wide (a hexagonal prism, a cross): its top is a flat strip along its axis
+        ridge = xy[h >= float(np.percentile(h, 99)) - RIDGE_DEPTH]
+        if ridge.shape[0] < 15:
+            return None
+        ur = _major_axis(ridge)
+        r_len, r_wid, *_ = _extent(ridge, ridge.mean(axis=0), ur)
+        if r_len < RIDGE_ELONGATION * r_wid:
+            return None
+        u = ur
+        length, width, t, t0, t1 = _extent(xy, c, u)
+    if not (LENGTH_RANGE[0] <= length <= LENGTH_RANGE[1]):
         return None
     lo = h[t <= t0 + END_FRACTION * length]
     hi = h[t >= t1 - END_FRACTION * length]
@@ -51,3 +59,18 @@ def lying_pose(points: np.ndarray) -> Lying | None:
     np.maximum.at(tops, band, h)
     return Lying((float(base[0]), float(base[1])), (float(u[0]), float(u[1])), float(length), float(width),
                  tuple(float(v) for v in tops))
+
+
+def _major_axis(xy: np.ndarray) -> np.ndarray:
+    """The unit direction of the points' largest spread."""
+    vals, vecs = np.linalg.eigh(np.cov((xy - xy.mean(axis=0)).T))
+    return vecs[:, 1]
+
+
+def _extent(xy: np.ndarray, c: np.ndarray, u: np.ndarray) -> tuple[float, float, np.ndarray, float, float]:
+    """Length along u and width across it (1st to 99th percentile), the points' coordinates along u and its ends."""
+    t = (xy - c) @ u
+    w = (xy - c) @ np.array([-u[1], u[0]])
+    t0, t1 = float(np.percentile(t, 1)), float(np.percentile(t, 99))
+    w0, w1 = float(np.percentile(w, 1)), float(np.percentile(w, 99))
+    return t1 - t0, w1 - w0, t, t0, t1
