@@ -28,7 +28,7 @@ from arrange.perceived import NothingToMove, PerceptionError, Pieces, UnknownObj
 from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
-from arrange.problem import ANY_TYPE
+from arrange.problem import ANY_TYPE, Item, Placeholder, Problem
 from arrange.runs import STOOD_UP, DemoConfig, DemoResult, FaultReport, MoveRecord, Notice, RoundRecord, Seeds
 from arrange.scenes import SCENES, task_of
 from arrange.scenes.problems import PerceivedProblem
@@ -41,12 +41,14 @@ from arrange.sim.camera import CameraNoise, render
 from arrange.sim.faults import Injector
 from arrange.sim.scene import BuiltScene, build
 from arrange.sim.world import World
-from arrange.solver import SolveControl, SolveParams, solve
+from arrange.solver import Move, SolveControl, SolveParams, solve
 from arrange.standup import NoRoom, plan_stand_up
 
 PARK_SETTLE_STEPS = 30
 SCENE_SETTLE_STEPS = 30
 MAX_STAND_UPS = 4  # lying objects stood up per repair round at most
+MAX_CLEARS = 2  # objects moved out of the way of gripping a lying one, per repair round at most
+CLEAR_DISTANCE = 0.16  # m from the lying object: where an object moved out of the way goes at least
 FRAME_RETRIES = 3  # a frame that fails its sanity check is taken again this many times at most
 
 Callback = Callable[..., None]
@@ -167,7 +169,8 @@ class _Run:
         reading), so that they can be typed and planned; returns the reading after the last. One that cannot be
         stood up now (a neighbour in the way) is tried again in the next round, when the others have moved."""
         failed: list[tuple[float, float]] = []
-        for _ in range(MAX_STAND_UPS):
+        cleared = 0
+        for _ in range(MAX_STAND_UPS + MAX_CLEARS):
             lying = [u for u in pieces.unknown if u.lying is not None
                      and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in failed)]
             if not lying:
@@ -176,6 +179,12 @@ class _Run:
             try:
                 st = plan_stand_up(u, pieces, self.spec)
             except NoRoom as e:
+                if e.blocker is not None and cleared < MAX_CLEARS:
+                    cleared += 1
+                    moved = self.clear_way(pieces, u.xy, e.blocker, rnd, section)
+                    if moved is not None:
+                        pieces = moved
+                        continue
                 self.notice("move", f"cannot stand up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {e}")
                 failed.append(u.xy)
                 continue
@@ -199,6 +208,60 @@ class _Run:
             pieces = self.perceive()
             self.last = pieces
         return pieces
+
+    def clear_way(self, pieces: Pieces, lying_xy: tuple[float, float], blocker: tuple[float, float], rnd: int,
+                  section: int) -> Pieces | None:
+        """Move the object standing in the way of gripping a lying one to the nearest free slot it may take at
+        least CLEAR_DISTANCE from the lying object; the reading after it, or None when the blocker is no typed
+        object, no slot is free or the move failed (the lying object is then left for a later round)."""
+        pc = min(pieces.pieces, key=lambda p: math.hypot(p.xy[0] - blocker[0], p.xy[1] - blocker[1]), default=None)
+        if pc is None or math.hypot(pc.xy[0] - blocker[0], pc.xy[1] - blocker[1]) > 0.005:
+            return None
+        seen = [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
+        best: tuple[float, int] | None = None
+        for k, s in enumerate(self.spec.slots):
+            if s.keep_empty or s.fill or s.type not in (ANY_TYPE, pc.type) or s.name in self.bad_slots:
+                continue
+            if math.hypot(s.pos[0] - lying_xy[0], s.pos[1] - lying_xy[1]) < CLEAR_DISTANCE:
+                continue
+            if any(abs(x - s.pos[0]) <= s.size[0] / 2 + 0.005 and abs(y - s.pos[1]) <= s.size[1] / 2 + 0.005
+                   for x, y in seen):
+                continue
+            d = math.hypot(s.pos[0] - pc.xy[0], s.pos[1] - pc.xy[1])
+            if best is None or d < best[0]:
+                best = (d, k)
+        if best is None:
+            return None
+        slot = self.spec.slots[best[1]]
+        prob = Problem((Item((pc.xy[0], pc.xy[1]), pc.type),), (Placeholder((slot.pos[0], slot.pos[1]), pc.type),),
+                       tuple(self.spec.start[:2]), tuple(self.spec.start[:2]))
+        try:
+            plan = make_plan(prob, (Move(0, 0),), self.spec, placeholder_slots=(best[1],), pick_z=[pc.z],
+                             item_yaw=[self.yaws.get(pc.pixel, 0.0)])
+        except PlanError:
+            return None
+        self.check_stop()
+        self.notice("move", f"the {pc.type} at ({pc.xy[0]:.3f}, {pc.xy[1]:.3f}) stands in the way of gripping the "
+                            f"object lying at ({lying_xy[0]:.3f}, {lying_xy[1]:.3f}): moved to {slot.name}")
+        if self.parked:
+            plan = plan.after(unpark_transit(plan.start))
+            self.parked = False
+        t0 = time.perf_counter()
+        log = execute(self.world, self.arm, plan, ExecuteParams(final_settle_steps=0), go_home=False)
+        self.clock.add("execute", time.perf_counter() - t0)
+        step = log.steps[0] if log.steps else None
+        outcome = step.outcome if step is not None else "stopped"
+        mr = MoveRecord(len(self.moves), rnd, section, -1, -1, slot.name, pc.type, (float(pc.xy[0]), float(pc.xy[1])),
+                        outcome, step.attempts if step is not None else 0, step.message if step is not None else "",
+                        step.sim_seconds if step is not None else 0.0)
+        self.moves.append(mr)
+        if self.on_move is not None:
+            self.on_move(len(self.moves), len(self.moves), mr)
+        self.last = None
+        self.park()
+        after = self.perceive()
+        self.last = after
+        return after if outcome == "placed" else None
 
     def step_aside(self, st: PickPlace, slot: Slot) -> None:
         """Swing the arm about its base, at travel height, to the side farther from the next move's spots (the

@@ -75,7 +75,12 @@ class StandUp:
 
 
 class NoRoom(ValueError):
-    """No way to stand the object up: something stands too near it to grip, or no clear spot for the hand."""
+    """No way to stand the object up: something stands too near it to grip (`blocker`: where it stands), or no
+    clear spot for the hand."""
+
+    def __init__(self, message: str, blocker: tuple[float, float] | None = None) -> None:
+        super().__init__(message)
+        self.blocker = blocker
 
 
 def plan_stand_up(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z: float = 0.0) -> StandUp:
@@ -94,13 +99,13 @@ def plan_stand_up(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z
     # when that takes the hand over a neighbour
     axis_z = 0.5 * ly.top_at(s) if ly.tops else GRIP_Z_FRACTION * obj.height
     heights = [obj.z + max(GRIP_Z, axis_z + d) for d in (0.0, 0.5 * GRIP_RAISE, GRIP_RAISE)]
-    why = ""
+    why, blocker = "", None
     for gz in heights:
-        why = _grip_blocked(rest, (gx, gy), gz, ly.axis, open_width)
+        why, blocker = _grip_blocked(rest, (gx, gy), gz, ly.axis, open_width)
         if not why:
             break
     if why:
-        raise NoRoom(why)
+        raise NoRoom(why, blocker)
     yaw = math.atan2(ly.axis[1], ly.axis[0]) + 0.5 * math.pi
     raised = [s_ for s_ in spec.slots if s_.pos[2] > surface_z + 0.001]
     spots = clear_spots(ly.point(0.5 * ly.length), others, raised_boxes(raised))
@@ -112,8 +117,9 @@ def plan_stand_up(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z
 
 
 def _grip_blocked(rest: Sequence[tuple[tuple[float, float], float]], g: tuple[float, float], gz: float,
-                  axis: tuple[float, float], open_width: float) -> str:
-    """What stands in the way of gripping at (g, gz) across a body along `axis` ("" when nothing): the fingers close
+                  axis: tuple[float, float], open_width: float) -> tuple[str, tuple[float, float] | None]:
+    """What stands in the way of gripping at (g, gz) across a body along `axis` ("" when nothing), and where it
+    stands: the fingers close
     across the body, the hand above them spans 21 cm that way and stands 3.9 cm higher. `rest` holds (xy, top z)
     of everything else seen."""
     for (x, y), top in rest:
@@ -124,8 +130,8 @@ def _grip_blocked(rest: Sequence[tuple[tuple[float, float], float]], g: tuple[fl
                 and c < HAND_HALF_LENGTH + OBJECT_RADIUS)
         if finger or hand:
             return (f"the object at ({x:.3f}, {y:.3f}) stands in the way of the "
-                    f"{'fingers' if finger else 'hand'} gripping the lying object")
-    return ""
+                    f"{'fingers' if finger else 'hand'} gripping the lying object"), (x, y)
+    return "", None
 
 
 def raised_boxes(slots: Sequence[Slot]) -> np.ndarray:

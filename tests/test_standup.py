@@ -106,16 +106,18 @@ def test_stand_up_plan_grips_across_the_body_and_keeps_the_corridor_clear() -> N
 
 
 def test_no_room_to_grip_is_a_typed_refusal() -> None:
-    """Another object where a finger comes down, or a tall one under the hand: NoRoom, naming it; a short one
-    under the hand, or one beside the fingers, is no obstacle."""
+    """Another object where a finger comes down, or a tall one under the hand: NoRoom, naming it and giving where
+    it stands; a short one under the hand, or one beside the fingers, is no obstacle."""
     spec = _scene()
     obj = _lying_obj((0.45, 0.45), 0.0)  # the grip 3.3 cm from the foot at x 0.42: (0.453, 0.45), across is y
     beside = Piece("wp", (0.453, 0.49), 0.0, 0.045, 1.0, (0.0, 0.0))
-    with pytest.raises(NoRoom, match=r"\(0.453, 0.490\) stands in the way of the fingers"):
+    with pytest.raises(NoRoom, match=r"\(0.453, 0.490\) stands in the way of the fingers") as e:
         plan_stand_up(obj, Pieces((beside,), (obj,)), spec)
+    assert e.value.blocker == beside.xy  # what the run moves out of the way before it tries again
     tall = Piece("wk", (0.453, 0.54), 0.0, 0.085, 1.0, (0.0, 0.0))
-    with pytest.raises(NoRoom, match="in the way of the hand"):
+    with pytest.raises(NoRoom, match="in the way of the hand") as e:
         plan_stand_up(obj, Pieces((tall,), (obj,)), spec)
+    assert e.value.blocker == tall.xy
     short = Piece("wp", (0.453, 0.54), 0.0, 0.045, 1.0, (0.0, 0.0))
     along = Piece("wk", (0.50, 0.45), 0.0, 0.085, 1.0, (0.0, 0.0))
     plan_stand_up(obj, Pieces((short, along), (obj,)), spec)
