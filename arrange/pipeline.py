@@ -233,11 +233,17 @@ class _Run:
         if best is None:
             return None
         slot = self.spec.slots[best[1]]
-        prob = Problem((Item((pc.xy[0], pc.xy[1]), pc.type),), (Placeholder((slot.pos[0], slot.pos[1]), pc.type),),
-                       tuple(self.spec.start[:2]), tuple(self.spec.start[:2]))
+        # every other object seen is an item too (each on a placeholder of its own where it stands), so that the
+        # grasp keeps clear of the neighbours at the pick and at the place
+        rest = [p for p in pieces.pieces if p is not pc]
+        items = tuple(Item((p.xy[0], p.xy[1]), p.type) for p in (pc, *rest))
+        places = (Placeholder((slot.pos[0], slot.pos[1]), pc.type),
+                  *(Placeholder((p.xy[0], p.xy[1]), p.type) for p in rest))
+        prob = Problem(items, places, tuple(self.spec.start[:2]), tuple(self.spec.start[:2]))
         try:
-            plan = make_plan(prob, (Move(0, 0),), self.spec, placeholder_slots=(best[1],), pick_z=[pc.z],
-                             item_yaw=[self.yaws.get(pc.pixel, 0.0)])
+            plan = make_plan(prob, (Move(0, 0),), self.spec, placeholder_slots=(best[1],) * len(places),
+                             pick_z=[p.z for p in (pc, *rest)],
+                             item_yaw=[self.yaws.get(p.pixel, 0.0) for p in (pc, *rest)])
         except PlanError:
             return None
         self.check_stop()
