@@ -198,15 +198,20 @@ class _Run:
             if log.outcome != "stood":
                 self.notice("move", f"standing up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {log.message}")
                 failed.append(u.xy)
-            mr = MoveRecord(len(self.moves), rnd, section, -1, -1, "", "(lying)", (float(u.xy[0]), float(u.xy[1])),
-                            STOOD_UP if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds)
-            self.moves.append(mr)
-            if self.on_move is not None:
-                self.on_move(len(self.moves), len(self.moves), mr)
-            self.last = None
-            self.park()
-            pieces = self.perceive()
-            self.last = pieces
+            pieces = self.extra_move_done(MoveRecord(
+                len(self.moves), rnd, section, -1, -1, "", "(lying)", (float(u.xy[0]), float(u.xy[1])),
+                STOOD_UP if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds))
+        return pieces
+
+    def extra_move_done(self, mr: MoveRecord) -> Pieces:
+        """Record a move outside the round's plan (a stand-up, a neighbour moved aside), park and read again."""
+        self.moves.append(mr)
+        if self.on_move is not None:
+            self.on_move(len(self.moves), len(self.moves), mr)
+        self.last = None
+        self.park()
+        pieces = self.perceive()
+        self.last = pieces
         return pieces
 
     def clear_way(self, pieces: Pieces, lying_xy: tuple[float, float], blocker: tuple[float, float], rnd: int,
@@ -257,16 +262,10 @@ class _Run:
         self.clock.add("execute", time.perf_counter() - t0)
         step = log.steps[0] if log.steps else None
         outcome = step.outcome if step is not None else "stopped"
-        mr = MoveRecord(len(self.moves), rnd, section, -1, -1, slot.name, pc.type, (float(pc.xy[0]), float(pc.xy[1])),
-                        outcome, step.attempts if step is not None else 0, step.message if step is not None else "",
-                        step.sim_seconds if step is not None else 0.0)
-        self.moves.append(mr)
-        if self.on_move is not None:
-            self.on_move(len(self.moves), len(self.moves), mr)
-        self.last = None
-        self.park()
-        after = self.perceive()
-        self.last = after
+        after = self.extra_move_done(MoveRecord(
+            len(self.moves), rnd, section, -1, -1, slot.name, pc.type, (float(pc.xy[0]), float(pc.xy[1])), outcome,
+            step.attempts if step is not None else 0, step.message if step is not None else "",
+            step.sim_seconds if step is not None else 0.0))
         return after if outcome == "placed" else None
 
     def step_aside(self, st: PickPlace, slot: Slot) -> None:
