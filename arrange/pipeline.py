@@ -147,15 +147,14 @@ class _Run:
                     and (p.type == st.type or p.occluded) for p in pieces.pieces)
         if not there and not _hidden(frame, st.pick, self.hidden_above):
             return f"the {st.type} to pick is no longer at ({st.pick[0]:.3f}, {st.pick[1]:.3f})"
-        seen = [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
+        seen = _seen(pieces)
         picks: list[tuple[float, float, float]] = []
         for k, step in enumerate((st, *later)):
             picks.append(step.pick)  # what the moves up to this one take away leaves its spot free
             slot = self.slot_named(step.slot)
             if k and _hidden(frame, slot.pos, self.hidden_above):
                 continue  # a later look sees it
-            inside = [xy for xy in seen
-                      if abs(xy[0] - slot.pos[0]) <= slot.size[0] / 2 and abs(xy[1] - slot.pos[1]) <= slot.size[1] / 2
+            inside = [xy for xy in seen if slot.covers(xy)
                       and all(math.hypot(xy[0] - q[0], xy[1] - q[1]) >= PICK_MOVED for q in picks)]
             if inside:
                 return f"slot {slot.name} is no longer free"
@@ -166,8 +165,9 @@ class _Run:
 
     def stand_up(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
         """Stand up the objects perception sees lying on their side (one at a time, each planned from a fresh
-        reading), so that they can be typed and planned; returns the reading after the last. One that cannot be
-        stood up now (a neighbour in the way) is tried again in the next round, when the others have moved."""
+        reading), so that they can be typed and planned; returns the reading after the last. A neighbour standing
+        where the hand must go is moved aside first (`clear_way`); one that still cannot be stood up is tried
+        again in the next round, when the others have moved."""
         failed: list[tuple[float, float]] = []
         cleared = 0
         for _ in range(MAX_STAND_UPS + MAX_CLEARS):
@@ -222,15 +222,14 @@ class _Run:
         pc = min(pieces.pieces, key=lambda p: math.hypot(p.xy[0] - blocker[0], p.xy[1] - blocker[1]), default=None)
         if pc is None or math.hypot(pc.xy[0] - blocker[0], pc.xy[1] - blocker[1]) > 0.005:
             return None
-        seen = [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
+        seen = _seen(pieces)
         best: tuple[float, int] | None = None
         for k, s in enumerate(self.spec.slots):
             if s.keep_empty or s.fill or s.type not in (ANY_TYPE, pc.type) or s.name in self.bad_slots:
                 continue
             if math.hypot(s.pos[0] - lying_xy[0], s.pos[1] - lying_xy[1]) < CLEAR_DISTANCE:
                 continue
-            if any(abs(x - s.pos[0]) <= s.size[0] / 2 + 0.005 and abs(y - s.pos[1]) <= s.size[1] / 2 + 0.005
-                   for x, y in seen):
+            if any(s.covers(xy, 0.005) for xy in seen):
                 continue
             d = math.hypot(s.pos[0] - pc.xy[0], s.pos[1] - pc.xy[1])
             if best is None or d < best[0]:
@@ -429,6 +428,11 @@ HIDDEN_ABOVE = 0.015  # m above the scene's tallest kind: something this high ov
 
 
 HIDDEN_RADIUS = 0.04  # m, around a spot: the arm above any of it may hide or cut the object standing there
+
+
+def _seen(pieces: Pieces) -> list[tuple[float, float]]:
+    """Where every object of a reading stands, typed or not."""
+    return [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
 
 
 def _hidden(frame: Frame, xyz: tuple[float, float, float], above: float) -> bool:

@@ -119,9 +119,8 @@ def plan_stand_up(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z
 def _grip_blocked(rest: Sequence[tuple[tuple[float, float], float]], g: tuple[float, float], gz: float,
                   axis: tuple[float, float], open_width: float) -> tuple[str, tuple[float, float] | None]:
     """What stands in the way of gripping at (g, gz) across a body along `axis` ("" when nothing), and where it
-    stands: the fingers close
-    across the body, the hand above them spans 21 cm that way and stands 3.9 cm higher. `rest` holds (xy, top z)
-    of everything else seen."""
+    stands: the fingers close across the body, the hand above them spans 21 cm that way and stands 3.9 cm higher.
+    `rest` holds (xy, top z) of everything else seen."""
     for (x, y), top in rest:
         a = abs((x - g[0]) * axis[0] + (y - g[1]) * axis[1])
         c = abs((x - g[0]) * axis[1] - (y - g[1]) * axis[0])

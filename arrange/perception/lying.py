@@ -2,8 +2,8 @@
 
 A dropped or knocked-over object shows as a low, elongated blob that matches no upright type. The principal axis
 of its top-view points gives its direction and length (for a body about as wide as long, the axis of its flat top
-strip); the higher end is its base (a chess piece's foot is its
-widest part, a prism's two ends are alike). That is all a stand-up move needs: its type is read once it stands.
+strip); the higher end is its base (a chess piece's foot is its widest part, a prism's two ends are alike). That
+is all a stand-up move needs: its type is read once it stands.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def lying_pose(points: np.ndarray) -> Lying | None:
 
 def _major_axis(xy: np.ndarray) -> np.ndarray:
     """The unit direction of the points' largest spread."""
-    vals, vecs = np.linalg.eigh(np.cov((xy - xy.mean(axis=0)).T))
+    _, vecs = np.linalg.eigh(np.cov((xy - xy.mean(axis=0)).T))
     return vecs[:, 1]
 
 

@@ -102,8 +102,7 @@ def initial_position(spec: SceneSpec, k: int) -> tuple[float, float, float]:
 def slot_of(xy: Sequence[float], z: float, slots: Sequence[Slot], z_tol: float = 0.008) -> int | None:
     """Index of the slot whose inner area holds a perceived point and whose surface the object stands on."""
     for k, s in enumerate(slots):
-        if (abs(xy[0] - s.pos[0]) <= s.size[0] / 2 and abs(xy[1] - s.pos[1]) <= s.size[1] / 2
-                and abs(z - s.pos[2]) <= z_tol):
+        if s.covers(xy) and abs(z - s.pos[2]) <= z_tol:
             return k
     return None
 
@@ -112,8 +111,7 @@ def in_slot(pose: ObjectPose, slot: Slot, z_tol: float = 0.01) -> bool:
     """The object stands upright in the slot: base centre inside its inner area, base at its surface."""
     return (
         pose.upright
-        and abs(pose.pos[0] - slot.pos[0]) <= slot.size[0] / 2
-        and abs(pose.pos[1] - slot.pos[1]) <= slot.size[1] / 2
+        and slot.covers(pose.pos)
         and abs(pose.pos[2] - slot.pos[2]) <= z_tol
     )
 

@@ -85,8 +85,7 @@ def rearrangement_from_pieces(spec: SceneSpec, pieces: Pieces, pick_cost: float 
     `fill` slot held, every `keep_empty` slot empty, nothing left free), PerceptionError for unknown types."""
     if not around_unknown:
         _require_known(pieces, region)
-    blocked = {k for u in pieces.unknown for k, s in enumerate(spec.slots)
-               if abs(u.xy[0] - s.pos[0]) <= s.size[0] / 2 + 0.01 and abs(u.xy[1] - s.pos[1]) <= s.size[1] / 2 + 0.01}
+    blocked = {k for u in pieces.unknown for k, s in enumerate(spec.slots) if s.covers(u.xy, 0.01)}
     keep = [k for k in range(len(spec.slots)) if k not in blocked]
     slots = [spec.slots[k] for k in keep]
     held: dict[int, Piece] = {}

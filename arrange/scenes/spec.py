@@ -108,6 +108,11 @@ class Slot:
     fill: bool = False
     keep_empty: bool = False
 
+    def covers(self, xy: Sequence[float], margin: float = 0.0) -> bool:
+        """The point (x, y) lies within the inner area, grown by `margin` on every side."""
+        return (abs(xy[0] - self.pos[0]) <= self.size[0] / 2 + margin
+                and abs(xy[1] - self.pos[1]) <= self.size[1] / 2 + margin)
+
 
 @dataclass(frozen=True)
 class SceneObject:
