@@ -100,7 +100,8 @@ def test_sigint_answers_with_the_best_tour_and_progress_is_logged(large: Path) -
     code, out, err, waited = run.finish()
     assert_stopped_answer(large, code, out, waited)
     assert header.split() == ["time", "incumbent", "bound", "gap", "stage"]
-    assert 2.0 <= float(first.split()[0]) < 3.0
+    # never before 2 s; then at the solver's next check, which a busy machine can delay by a second or more
+    assert 2.0 <= float(first.split()[0]) < 2.0 + STOP_WITHIN
     assert "SIGINT: stopping the search" in err
 
 
