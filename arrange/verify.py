@@ -22,13 +22,13 @@ def verify(world: World, built: BuiltScene, pieces: Pieces, task: Task,
            extras: Sequence[tuple[str, int]] = ()) -> Verdict:
     """Both verdicts on the final state: perception's (from `pieces`) and ground truth's (true poses; `extras`
     are (type, body) of objects the spec does not list, such as intruders)."""
-    extra = [(t, pose_of(*body_base_pose(world, b))) for t, b in extras]
+    extra = [(t, pose_of(*body_base_pose(world, b), built.spec.kinds[t])) for t, b in extras]
     return Verdict(task.target(), task.read(pieces), task.read_truth(object_poses(world, built), extra))
 
 
 def objects_final(world: World, built: BuiltScene, extras: Sequence[tuple[str, int]] = ()) -> tuple[ObjectFinal, ...]:
     """Every object's true final pose and type (the spec's, then `extras`), with the slot it stands in."""
-    poses = [*object_poses(world, built), *(pose_of(*body_base_pose(world, b)) for _, b in extras)]
+    poses = [*object_poses(world, built), *(pose_of(*body_base_pose(world, b), built.spec.kinds[t]) for t, b in extras)]
     types = [ob.type for ob in built.spec.objects] + [t for t, _ in extras]
     where = {k: name for name, k in slot_holders(poses, built.spec.slots).items() if k is not None}
     return tuple(ObjectFinal(t, (float(p.pos[0]), float(p.pos[1]), float(p.pos[2])), float(p.yaw),

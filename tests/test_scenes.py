@@ -16,7 +16,7 @@ from arrange.scenes import kinds as K
 from arrange.scenes import tray as T
 from arrange.scenes.board import BOARD
 from arrange.scenes.common import SceneError, placement_errors, scatter
-from arrange.scenes.spec import REST_XY, SceneSpec
+from arrange.scenes.spec import REST_XY, ObjectKind, SceneSpec
 from arrange.sim.belt import present
 from arrange.sim.scene import body_base_pose, build, max_speed, object_poses, reset_object, slot_contents
 from arrange.sim.world import World
@@ -363,6 +363,58 @@ def test_slot_contents_and_board_fen():
             s.name: s.type for s in spec.slots}
         errs = placement_errors(object_poses(w, built), spec.slots)
         assert max(errs.values()) == pytest.approx(math.sqrt(2) * 0.001, abs=3e-4)
+
+
+def _rest_on(w: World, body: int, kind: ObjectKind, centre: tuple[float, float, float],
+             euler: tuple[float, float, float]) -> None:
+    """Test set-up: put a body at rest turned by `euler`, its bounding centre at `centre`."""
+    orn = pb.getQuaternionFromEuler(euler)
+    m = pb.getMatrixFromQuaternion(orn)
+    base = [centre[r] - 0.5 * kind.height * m[3 * r + 2] for r in range(3)]
+    info = pb.getDynamicsInfo(body, -1, physicsClientId=w.client)
+    com, com_orn = pb.multiplyTransforms(base, orn, info[3], info[4])
+    pb.resetBasePositionAndOrientation(body, com, com_orn, physicsClientId=w.client)
+
+
+def test_a_face_alike_to_the_base_counts_as_standing():
+    """Ground truth: a cube on a side face and a cylinder or prism on its top face stand in their compartment
+    (nothing tells them from standing on their base); a cube tilted on a wall and a chess piece on its head do
+    not."""
+    spec = packing.sample(np.random.default_rng(2), packing.Config(n_objects=8, n_classes=4))
+    turns = {"red_cube": (math.pi / 2, 0.0, 0.4), "green_cylinder": (math.pi, 0.0, 0.0),
+             "blue_hexprism": (0.0, math.pi, 0.2), "yellow_cross": (math.pi, 0.0, 0.0)}
+    with World() as w:
+        built = build(w, spec)
+        free = list(spec.slots)
+        placed = {}
+        for k, o in enumerate(spec.objects):
+            if o.type in turns and o.type not in placed.values():
+                s = next(s for s in free if s.type == o.type)
+                free.remove(s)
+                kind = spec.kinds[o.type]
+                _rest_on(w, built.object_ids[k], kind, (s.pos[0], s.pos[1], s.pos[2] + 0.5 * kind.height + 1e-4),
+                         turns[o.type])
+                placed[s.name] = o.type
+        w.step(120)
+        contents = slot_contents(w, built)
+        assert {n: spec.objects[k].type for n, k in contents.items() if k is not None} == placed
+        poses = object_poses(w, built)
+        assert all(p.upright for k, p in enumerate(poses) if spec.objects[k].type in placed.values())
+        cube = next(k for k, o in enumerate(spec.objects) if o.type == "red_cube")
+        kind = spec.kinds["red_cube"]
+        s = next(s for s in spec.slots if contents[s.name] == cube)
+        _rest_on(w, built.object_ids[cube], kind, (s.pos[0], s.pos[1], s.pos[2] + 0.5 * kind.height), (0.0, 0.5, 0.0))
+        assert not object_poses(w, built)[cube].upright and slot_contents(w, built)[s.name] is None
+    spec = chess.sample(np.random.default_rng(3), chess.Config(target_fen=EIGHT))
+    with World() as w:
+        built = build(w, spec)
+        rook = next(k for k, o in enumerate(spec.objects) if o.type == "wr")
+        sq = next(s for s in spec.slots if s.type == "wr")
+        kind = spec.kinds["wr"]
+        _rest_on(w, built.object_ids[rook], kind, (sq.pos[0], sq.pos[1], sq.pos[2] + 0.5 * kind.height + 1e-4),
+                 (math.pi, 0.0, 0.0))
+        w.step(120)
+        assert not object_poses(w, built)[rook].upright and slot_contents(w, built)[sq.name] is None
 
 
 def test_conveyor_present_moves_next_section_into_window():

@@ -76,6 +76,19 @@ class ObjectKind:
         """True if every closing direction gives the same grasp width (solids of revolution)."""
         return self.yaw_period == 0.0
 
+    @property
+    def rest_axes(self) -> tuple[tuple[float, float, float], ...]:
+        """The body axes that, pointing up, make the object look and stand exactly as on its base: +z always;
+        -z too when every part spans the whole height (a prism's two ends are alike); the four side axes too
+        for a cube (a single box as wide and deep as it is tall). A chess piece has only +z."""
+        axes: list[tuple[float, float, float]] = [(0.0, 0.0, 1.0)]
+        if self.parts and all(abs(q.z0) < 1e-9 and abs(q.z1 - self.height) < 1e-9 for q in self.parts):
+            axes.append((0.0, 0.0, -1.0))
+            q = self.parts[0]
+            if len(self.parts) == 1 and q.shape == "box" and abs(q.sx - q.sy) < 1e-9 and abs(q.sx - self.height) < 1e-9:
+                axes += [(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0)]
+        return tuple(axes)
+
     def __post_init__(self) -> None:
         if not self.type:
             raise ValueError("ObjectKind.type: expected a non-empty type name")
@@ -268,7 +281,10 @@ class SceneSpec:
 
 @dataclass(frozen=True)
 class ObjectPose:
-    """Ground truth pose of one object: base centre (m), yaw (rad), tilt from upright (rad)."""
+    """Ground truth pose of one object: base centre (m), yaw (rad), tilt from upright (rad).
+
+    For a kind with several rest axes (`ObjectKind.rest_axes`) the pose is that of the equivalent resting pose
+    nearest upright: a cylinder on its top face has its base centre there and tilt about 0."""
 
     pos: Vec3
     orn: tuple[float, float, float, float]

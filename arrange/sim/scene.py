@@ -76,17 +76,31 @@ def body_base_pose(world: World, body: int) -> tuple[tuple[float, float, float],
     return (float(pos[0]), float(pos[1]), float(pos[2])), tuple(float(q) for q in orn)  # type: ignore[return-value]
 
 
-def pose_of(pos: tuple[float, float, float], orn: tuple[float, float, float, float]) -> ObjectPose:
-    """Yaw and tilt (angle between the body's z axis and the world's) of a pose."""
+def pose_of(pos: tuple[float, float, float], orn: tuple[float, float, float, float],
+            kind: ObjectKind | None = None) -> ObjectPose:
+    """Yaw and tilt (angle between the body's z axis and the world's) of a pose; with `kind`, of the equivalent
+    resting pose nearest upright (see `ObjectKind.rest_axes`): its tilt, and the centre of the face it rests on."""
     m = pb.getMatrixFromQuaternion(orn)
-    tilt = math.acos(max(-1.0, min(1.0, float(m[8]))))
     yaw = math.atan2(float(m[3]), float(m[0]))
-    return ObjectPose(pos=pos, orn=orn, yaw=yaw, tilt=tilt)
+    if kind is None or len(kind.rest_axes) == 1:
+        return ObjectPose(pos=pos, orn=orn, yaw=yaw, tilt=math.acos(max(-1.0, min(1.0, float(m[8])))))
+    rot = [[float(m[3 * r + c]) for c in range(3)] for r in range(3)]
+
+    def world(a: tuple[float, float, float]) -> tuple[float, ...]:
+        return tuple(sum(rot[r][c] * a[c] for c in range(3)) for r in range(3))
+
+    up = max((world(a) for a in kind.rest_axes), key=lambda w: w[2])
+    half = 0.5 * kind.height
+    axis = world((0.0, 0.0, 1.0))
+    centre = [pos[r] + half * axis[r] for r in range(3)]
+    base = (centre[0] - half * up[0], centre[1] - half * up[1], centre[2] - half * up[2])
+    return ObjectPose(pos=base, orn=orn, yaw=yaw, tilt=math.acos(max(-1.0, min(1.0, up[2]))))
 
 
 def object_poses(world: World, built: BuiltScene) -> tuple[ObjectPose, ...]:
     """True pose of every object, in spec order."""
-    return tuple(pose_of(*body_base_pose(world, b)) for b in built.object_ids)
+    return tuple(pose_of(*body_base_pose(world, b), built.spec.kinds[ob.type])
+                 for b, ob in zip(built.object_ids, built.spec.objects, strict=True))
 
 
 def slot_contents(world: World, built: BuiltScene) -> dict[str, int | None]:
