@@ -363,6 +363,17 @@ def test_objects_in_compartments_beside_walls_and_belt_are_classified(demo: str,
     assert sorted(p.type for p in reading.outside) == sorted(ob.type for ob in on_belt)
 
 
+@pytest.mark.parametrize("seed", [0, 4, 10])
+def test_objects_standing_in_compartments_are_located_at_their_centres(seed: int) -> None:
+    """Every object standing at a compartment's centre is read there within 2 mm: a cylinder's foot-circle
+    fit, which the walls around it can pull aside, falls back to its top cap when it strays."""
+    spec, truth, pieces = _every_slot_filled("pack", seed)
+    for sl in spec.slots:
+        near = min(pieces.pieces, key=lambda q: math.hypot(q.xy[0] - sl.pos[0], q.xy[1] - sl.pos[1]))
+        assert near.type == sl.type
+        assert math.hypot(near.xy[0] - sl.pos[0], near.xy[1] - sl.pos[1]) < 0.002, (sl.name, near.xy, sl.pos)
+
+
 def test_object_lying_in_a_lone_compartment_stays_unknown() -> None:
     """An object on its side in a lone edge compartment is an unknown blob there, not a guessed class."""
     spec, truth, pieces = _every_slot_filled("pack", 7, lying="green_cylinder_2")

@@ -125,7 +125,8 @@ def fit_centre(samples: list[Sample], spec: CameraSpec) -> tuple[CentreModel, fl
         score = float(np.percentile(resid, 98))
         # the foot-circle fit costs more time: take it only where it is clearly better (the knight)
         if best is None or score < (0.7 if method == "base" else 1.0) * best[1]:
-            best = (CentreModel(method, float(np.clip(coef, -0.05, 0.05)), radius), score)
+            reach = float(np.linalg.norm(raw - cands["cap"], axis=1).max()) if method == "base" else 0.0
+            best = (CentreModel(method, float(np.clip(coef, -0.05, 0.05)), radius, reach), score)
     assert best is not None
     return best
 

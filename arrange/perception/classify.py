@@ -31,17 +31,22 @@ class CalibrationError(RuntimeError):
 @dataclass(frozen=True)
 class CentreModel:
     """How to find a type's base centre: "cap" (top-cap centroid) or "base" (circle of `radius` through the
-    rim of the foot), then remove `radial` x (offset from the camera's nadir), the perspective bias."""
+    rim of the foot), then remove `radial` x (offset from the camera's nadir), the perspective bias.
+    `reach`: the farthest the foot circle fell from the top cap's centroid in calibration (0: not measured);
+    a fit farther off than that has taken something else for the foot (a compartment wall beside it)."""
 
     method: str = "cap"
     radial: float = 0.0
     radius: float = 0.0
+    reach: float = 0.0
 
     def __post_init__(self) -> None:
         if self.method not in ("cap", "base"):
             raise ValueError(f"CentreModel.method: expected 'cap' or 'base', got {self.method!r}")
         if not (-0.05 <= self.radial <= 0.05):
             raise ValueError(f"CentreModel.radial: expected a small coefficient (|c| <= 0.05), got {self.radial!r}")
+        if not (0.0 <= self.reach < 0.05):
+            raise ValueError(f"CentreModel.reach: expected 0 <= reach < 0.05 m, got {self.reach!r}")
 
 
 @dataclass(frozen=True)
@@ -80,7 +85,8 @@ class Calibration:
                               "samples": int(self.samples[i]) if self.samples else 0,
                               **({"centre": {"method": self.centres[i].method,
                                              "radial": round(self.centres[i].radial, 7),
-                                             "radius": round(self.centres[i].radius, 6)}} if self.centres else {})}
+                                             "radius": round(self.centres[i].radius, 6),
+                                             "reach": round(self.centres[i].reach, 6)}} if self.centres else {})}
                           for i, t in enumerate(self.types)}}
 
     @classmethod

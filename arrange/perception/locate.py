@@ -89,6 +89,8 @@ def centre_xy(det: Detection, camera: CameraSpec, cal: Calibration | None, label
     raw = cap
     if model is not None and model.method == "base" and model.radius > 0:
         raw = fit_base_circle(base_points(det, camera), model.radius, cap)
+        if model.reach > 0 and float(np.hypot(*(raw - cap))) > model.reach:
+            raw = cap  # the rim fit went farther than calibration ever saw: it caught a wall or a neighbour
     return correct_centre(raw, model, camera)
 
 
