@@ -50,6 +50,7 @@ class PlanParams:
     """Tunables of planning: finger opening margin, travel height margin and yaw search."""
 
     open_margin: float = 0.008  # m, each side, beyond the object's widest extent
+    min_open_margin: float = 0.003  # m, each side: the least opening when neighbours leave no room for more
     release_margin: float = 0.006  # m, each side, beyond the grasp width when letting go
     travel_margin: float = 0.025  # m, carried objects pass this far above the tallest object
     yaw_candidates: int = 24  # symmetric objects: yaws tried in [0, pi)
@@ -63,8 +64,8 @@ class PlanParams:
     rest_z: float = 0.25  # m, tool height at the start and end point
 
     def __post_init__(self) -> None:
-        for name in ("open_margin", "release_margin", "travel_margin", "rest_z", "hand_margin", "tip_depth",
-                     "good_clearance", "fixture_margin"):
+        for name in ("open_margin", "min_open_margin", "release_margin", "travel_margin", "rest_z", "hand_margin",
+                     "tip_depth", "good_clearance", "fixture_margin"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")
@@ -270,6 +271,15 @@ def make_plan(
             return _best_yaw(c, at, gz, w, others, prefer, prm.good_clearance, fixed, prm.fixture_margin)
 
         pick_yaw, pick_cl = choose(cands, pick, open_w, yaw_now)
+        # neighbours in the way at every yaw (an object between full compartments): open less wide, down to
+        # `min_open_margin` a side, and take the widest opening that clears them (or the one that comes closest)
+        narrow = open_w - 0.001
+        while pick_cl < 0.0 and narrow >= kd.width + 2 * prm.min_open_margin - 1e-9:
+            yaw_n, cl_n = choose(cands, pick, narrow, yaw_now)
+            if cl_n > pick_cl + 1e-9:
+                open_w, pick_yaw, pick_cl = narrow, yaw_n, cl_n
+            narrow -= 0.001
+        release_w = min(open_w, release_w)
         # objects that are not round end square to the slot: the wrist turns them by whole periods
         any_yaw = [math.pi * j / prm.yaw_candidates for j in range(prm.yaw_candidates)]
         if symmetric:

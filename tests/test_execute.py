@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 import pybullet as pb
@@ -121,6 +122,28 @@ def test_plan_turns_fingers_away_from_neighbours():
     plan = make_plan(prob, (Move(0, next(p for p, s in enumerate(spec.slots) if s.type == kd.type)),), spec)
     st = plan.steps[0]
     assert abs(math.sin(st.pick_yaw)) > 0.7 or not kd.symmetric
+
+
+def test_plan_opens_less_wide_between_neighbours_on_every_side():
+    """A cube turned 67 degrees amid neighbours at 5 cm on every side (a full tray): both face-square closing directions
+    meet a neighbour at the usual opening, so the plan opens narrower (never below the cube plus 3 mm a side),
+    and comes closer to clearing them."""
+    spec = _spec("pack", 1)
+    cube = spec.kinds["red_cube"]
+    around = [(0.45 + dx, 0.30 + dy) for dx in (-0.05, 0.0, 0.05) for dy in (-0.05, 0.0, 0.05) if dx or dy]
+    free = Counter(s.type for s in spec.slots)
+    free["red_cube"] -= 1
+    types = [t for t, n in sorted(free.items()) for _ in range(n)][: len(around)]
+    prob = spec.problem([(0.45, 0.30), *around[: len(types)]], ["red_cube", *types])
+    slot = next(p for p, s in enumerate(spec.slots) if s.type == "red_cube")
+    yaws = [1.17] + [0.0] * len(types)
+    wide = make_plan(prob, (Move(0, slot),), spec, PlanParams(min_open_margin=PlanParams().open_margin), yaws)
+    plan = make_plan(prob, (Move(0, slot),), spec, item_yaw=yaws)
+    assert wide.steps[0].pick_clearance < 0
+    st = plan.steps[0]
+    assert cube.width + 2 * 0.003 - 1e-9 <= st.open_width < wide.steps[0].open_width
+    assert st.pick_clearance > wide.steps[0].pick_clearance
+    assert st.release_width <= st.open_width
 
 
 # --- execution ------------------------------------------------------------------
