@@ -25,6 +25,7 @@ from arrange.standup import StandUp
 
 Outcome = Literal["placed", "grasped", "reached", "dropped", "ik_failure"]
 OUTCOMES: tuple[str, ...] = ("placed", "grasped", "reached", "dropped", "ik_failure")
+REACH_STEPS = 12  # IK steps from a grip near the arm's base up to the travel height, following one elbow branch
 
 
 class Failure(Enum):
@@ -202,6 +203,28 @@ def run_transit(world: World, arm: Arm, tr: Transit) -> None:
     world.step(tr.settle_steps)
 
 
+def _above_in_reach_of(arm: Arm, grip: tuple[float, float, float], travel: float,
+                       yaws: tuple[float, ...]) -> float | None:
+    """Near the arm's base the posture above an object may belong to an elbow branch that cannot go down to it
+    although a grip there is reachable. For each closing direction in turn: find the grip posture (from
+    scattered starts), follow its branch up to `travel` and go there in joint space; returns that direction,
+    or None when none has such a branch."""
+    for yaw in yaws:
+        down = arm.ik_pose(grip, down_matrix(yaw))
+        if not down.ok:
+            continue
+        q = np.asarray(down.q)
+        for z in np.linspace(grip[2], travel, REACH_STEPS + 1)[1:]:
+            up = arm.ik((grip[0], grip[1], float(z)), yaw, seed=q)
+            if not up.ok:
+                break
+            q = np.asarray(up.q)
+        else:
+            arm.move_joints(q)
+            return yaw
+    return None
+
+
 def _held(gap: float, st: PickPlace, prm: ExecuteParams) -> bool:
     return gap > max(prm.min_hold_gap, prm.hold_fraction * st.grasp_width)
 
@@ -232,17 +255,21 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
     arm.set_fingers(st.open_width)
     pick_yaw = st.pick_yaw
     r = tally.add(arm.move_line((px, py, travel), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
+    # the closing directions that grip the object alike (a quarter turn: the retries' other grip)
+    turns = (0.0, 0.5 * math.pi) if st.flat_faces else tuple(k * math.pi / 6 for k in range(6))
     if r.ik_failures:
         # near the arm's base the line there may leave the reachable postures although its end is reachable
-        # (with this closing direction or the one a quarter turn away, the retries' other grip): go there in
-        # joint space
+        # (with this closing direction or the one a quarter turn away): go there in joint space
         for pick_yaw in (st.pick_yaw, st.pick_yaw + 0.5 * math.pi):
             ik = arm.ik((px, py, travel), pick_yaw)
             if ik.ok:
                 arm.move_joints(ik.q)
                 break
         else:
-            return log("ik_failure", 0, Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
+            found = _above_in_reach_of(arm, (px, py, grip_z), travel, tuple(st.pick_yaw + t for t in turns))
+            if found is None:
+                return log("ik_failure", 0, Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
+            pick_yaw = found
     held = False
     attempts = 0
     for attempt in range(prm.max_attempts):
@@ -255,6 +282,11 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
         # again the arm may pick its other equivalent (a wrist near its limit) and sweep the open fingers through
         # a half turn among the neighbours on the way down
         r = tally.add(arm.move_line((px, py, grip_z), speed=prm.approach_speed))
+        if r.ik_failures:
+            found = _above_in_reach_of(arm, (px, py, grip_z), travel, tuple(yaw + t for t in turns))
+            if found is not None:
+                yaw = pick_yaw = found
+                r = tally.add(arm.move_line((px, py, grip_z), speed=prm.approach_speed))
         if r.ik_failures:
             return log("ik_failure", attempts, Failure.NO_IK_GRASP, f"{st.pick[:2]} z={grip_z:.3f}")
         if not r.reached and arm.tool_pos()[2] > grip_z + prm.obstructed:
@@ -280,6 +312,9 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
     if watch is not None:
         watch.carrying(st, arm)
     r = tally.add(arm.move_line((qx, qy, travel), st.place_yaw, speed=prm.transit_speed, settle=False, arc=True))
+    if r.ik_failures and (above := arm.ik((qx, qy, travel), st.place_yaw)).ok:
+        # gripped on an elbow branch near the base (see `_above_in_reach_of`) the arc has no IK: joint space
+        r = tally.add(arm.move_joints(above.q))
     carry_gap = arm.finger_gap()
     if r.ik_failures:  # put the object back where it was and report
         tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))

@@ -204,6 +204,23 @@ def test_missed_grasp_detected_and_retried():
         assert log.counts["reached"] == 1 and not log.all_placed
 
 
+@pytest.mark.parametrize("pick", [(0.2172, -0.1064), (0.0, 0.235)])
+def test_pick_close_to_the_arms_base_is_reached_on_another_elbow_branch(pick: tuple[float, float]):
+    """An object 0.24 m from the base (knocked there): the posture above it cannot go straight down, another
+    one found from the grip up can; it is picked and placed upright."""
+    with World() as w:
+        w.add_table()
+        arm = Arm(w)
+        b = _primitive(w, "cylinder", pick, 0.03, 0.05)
+        w.step(20)
+        st = _step(0, pick, (0.5, -0.2), 0.03, 0.05, yaw=0.0)
+        log = execute(w, arm, Plan((st,), st.travel_z, (0.3, 0, 0.25), (0.3, 0, 0.25)))
+        (s,) = log.steps
+        assert s.outcome == "placed", s.message
+        pos, tilt = _body_pose(w, b)
+        assert math.hypot(pos[0] - 0.5, pos[1] + 0.2) < 0.003 and tilt < 0.05
+
+
 def test_unreachable_pick_is_an_ik_failure():
     """A pick point out of reach gives an 'ik_failure' outcome and the next step still runs."""
     with World() as w:
