@@ -130,6 +130,20 @@ def test_a_crowded_table_offers_no_spot() -> None:
     assert clear_spots((0.4, 0.3), objs, np.zeros((0, 4))) == ()
 
 
+def test_no_spot_has_an_object_under_the_forearm() -> None:
+    """The forearm reaches 4 cm above the table 27 cm behind the sideways hand: no spot offered has an object
+    there (a rook 28 cm behind a spot near the base was struck)."""
+    rook = np.array([(0.319, 0.391)])
+    spots = clear_spots((0.043, 0.424), rook, np.zeros((0, 4)))
+    assert spots
+    for sp in spots:
+        b = math.atan2(sp.xy[1], sp.xy[0])
+        d = np.array([-math.sin(b), math.cos(b)]) * sp.side
+        rel = rook[0] - np.array(sp.xy)
+        along, across = float(rel @ d), float(rel @ np.array([d[1], -d[0]]))
+        assert not (-0.30 < along < 0.04 and abs(across) < CORRIDOR_HALF + 0.02), (sp, along, across)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("k,ang", [(5, 0.7), (3, 2.0), (20, 1.2)])
 def test_the_arm_stands_a_lying_piece_up(k: int, ang: float) -> None:
