@@ -47,7 +47,8 @@ from arrange.standup import NoRoom, plan_stand_up
 PARK_SETTLE_STEPS = 30
 SCENE_SETTLE_STEPS = 30
 MAX_STAND_UPS = 4  # lying objects stood up per repair round at most
-MAX_CLEARS = 2  # objects moved out of the way of gripping a lying one, per repair round at most
+MAX_CLEARS = 4  # objects moved out of the way of gripping a lying one, per repair round at most (the hand spans four
+# squares along a rank beside a piece lying there)
 CLEAR_DISTANCE = 0.16  # m from the lying object: where an object moved out of the way goes at least
 FRAME_RETRIES = 3  # a frame that fails its sanity check is taken again this many times at most
 
