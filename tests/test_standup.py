@@ -75,6 +75,23 @@ def test_a_lying_prism_as_wide_as_long_is_read_by_its_top_strip(ang: float) -> N
     assert lying_pose(_prism_points(ang, False)) is None
 
 
+@pytest.mark.parametrize("ang", [0.2, 1.9])
+def test_a_wall_beside_a_lying_prism_is_not_read_as_part_of_it(ang: float) -> None:
+    """A prism lying against the tray's outer wall: the wall's top (1.4 cm) joins its blob as a low strip beyond
+    one end; the reading leaves it out, so the grip lands on the body."""
+    pts = _prism_points(ang, True)
+    rng = np.random.default_rng(4)
+    u = np.array([math.cos(ang), math.sin(ang)])
+    t = rng.uniform(0.032, 0.041, 600)
+    w = rng.uniform(-0.02, 0.02, 600)
+    wall = np.array([0.5, 0.1]) + t[:, None] * u + w[:, None] * np.array([-u[1], u[0]])
+    ly = lying_pose(np.vstack([pts, np.column_stack([wall, np.full(600, 0.014)])]))
+    assert ly is not None
+    assert abs(ly.length - 0.032) < 0.004
+    mid = ly.point(0.5 * ly.length)
+    assert math.hypot(mid[0] - (0.5 + 0.016 * u[0]), mid[1] - (0.1 + 0.016 * u[1])) < 0.003
+
+
 def _scene():  # type: ignore[no-untyped-def]
     from arrange.pipeline import prepare
     from arrange.runs import DemoConfig

@@ -20,6 +20,8 @@ END_FRACTION = 0.3  # the share of the length at each end compared for height
 PROFILE_BANDS = 10  # bands along the body in which its highest point is measured
 RIDGE_DEPTH = 0.002  # m: the points this close to the highest make the top strip of a wide lying body
 RIDGE_ELONGATION = 1.4  # length over width of that strip (a prism's top face: 3.2 x 1.6 cm)
+END_LOW = 0.55  # an end band below this share of the body's top is something beside it (a tray wall: 1.4 cm
+# beside a lying prism's 2.8 cm; a lying bishop's head, the lowest end of a piece, rises at least 1.8 cm of 3.3)
 
 
 def lying_pose(points: np.ndarray) -> Lying | None:
@@ -45,6 +47,13 @@ def lying_pose(points: np.ndarray) -> Lying | None:
             return None
         u = ur
         length, width, t, t0, t1 = _extent(xy, c, u)
+    # a wall or an edge next to one end (the tray's, 1 cm high) joins the blob as a low strip: cut off end bands
+    # far lower than the body, then measure again along the same axis
+    keep = _body_span(t, t0, length, h)
+    if keep is not None:
+        xy, h = xy[keep], h[keep]
+        c = xy.mean(axis=0)
+        length, width, t, t0, t1 = _extent(xy, c, u)
     if not (LENGTH_RANGE[0] <= length <= LENGTH_RANGE[1]):
         return None
     lo = h[t <= t0 + END_FRACTION * length]
@@ -59,6 +68,23 @@ def lying_pose(points: np.ndarray) -> Lying | None:
     np.maximum.at(tops, band, h)
     return Lying((float(base[0]), float(base[1])), (float(u[0]), float(u[1])), float(length), float(width),
                  tuple(float(v) for v in tops))
+
+
+def _body_span(t: np.ndarray, t0: float, length: float, h: np.ndarray) -> np.ndarray | None:
+    """The points to keep when bands at either end are all lower than END_LOW of the body's highest band (a wall
+    beside it), or None when no end band is that low."""
+    band = np.clip(((t - t0) / max(length, 1e-9) * PROFILE_BANDS).astype(int), 0, PROFILE_BANDS - 1)
+    tops = np.zeros(PROFILE_BANDS)
+    np.maximum.at(tops, band, h)
+    low = tops < END_LOW * tops.max()
+    first, last = 0, PROFILE_BANDS - 1
+    while first < last and low[first]:
+        first += 1
+    while last > first and low[last]:
+        last -= 1
+    if first == 0 and last == PROFILE_BANDS - 1:
+        return None
+    return (band >= first) & (band <= last)
 
 
 def _major_axis(xy: np.ndarray) -> np.ndarray:
