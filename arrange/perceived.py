@@ -71,6 +71,7 @@ class UnknownObject:
     confidence: float
     partial: bool = False
     lying: Lying | None = None  # it looks like an object lying on its side (one that can be stood up)
+    upside_down: bool = False  # it looks like a `best_guess` standing on its head (one that can be laid down)
 
 
 @dataclass(frozen=True)

@@ -184,6 +184,29 @@ def test_touching_objects_are_split() -> None:
         assert min(math.hypot(p.xy[0] - pos[0], p.xy[1] - pos[1]) for p in pieces.pieces) < 3e-3
 
 
+@pytest.mark.parametrize("t", ["wr", "br", "wp", "bq", "wk"])
+def test_a_piece_on_its_head_is_read_as_such(t: str) -> None:
+    """A chess piece standing on its head (a rook then looks much like one on its base from above) is an unknown
+    object marked upside down with its kind as the best guess; the same piece on its base beside it is typed."""
+    import pybullet as pb
+
+    from arrange.scenes.kinds import CHESS_KINDS
+
+    kind = CHESS_KINDS[t]
+
+    def on_head(w: World) -> None:
+        w.load_urdf(kind.urdf, (0.55, -0.35, kind.height + 0.0005), pb.getQuaternionFromEuler((math.pi, 0.0, 0.4)))
+        w.step(60)
+
+    pieces = locate(detect(_custom_world_frame([(kind.urdf, (0.45, 0.35, 0.0), 0.2)], on_head),
+                           DetectParams(classes=tuple(sorted(CHESS_KINDS)))), CAM)
+    assert [p.type for p in pieces.pieces] == [t]
+    (u,) = pieces.unknown
+    assert u.upside_down and u.best_guess == t and u.lying is None
+    assert "on its head" in u.reason
+    assert math.hypot(u.xy[0] - 0.55, u.xy[1] + 0.35) < 0.005
+
+
 def test_partly_outside_and_unknown_objects_are_reported() -> None:
     """A piece cut by the image border and an unfamiliar box become UnknownObjects; planning then fails clearly."""
     import pybullet as pb

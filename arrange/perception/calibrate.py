@@ -12,12 +12,12 @@ import json
 import math
 import sys
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from arrange.camera import CameraSpec, Frame
-from arrange.perception.classify import CALIBRATION_FILE, STD_FLOOR, Calibration, CentreModel
+from arrange.perception.classify import CALIBRATION_FILE, STD_FLOOR, Calibration, CentreModel, upside_down
 from arrange.perception.detect import FEATURES, Detection, DetectParams, detect
 from arrange.perception.locate import base_points, fit_base_circle, object_centre
 from arrange.scenes.rig import overhead_camera
@@ -51,15 +51,22 @@ def grid_positions(cfg: CalibrateConfig) -> np.ndarray:
 
 
 def _render_layout(urdfs: Sequence[str], xy: np.ndarray, yaw: np.ndarray, spec: CameraSpec,
-                   noisy: bool, rng: np.random.Generator) -> Frame:
-    """Build a world with the table and the given objects, render it once."""
+                   noisy: bool, rng: np.random.Generator, heads: Sequence[float] = ()) -> Frame:
+    """Build a world with the table and the given objects, render it once. `heads`: per object its height when
+    it stands on its head (turned over, its base up), 0 when it stands on its base."""
     from arrange.sim.camera import CameraNoise, render
     from arrange.sim.world import World
 
     with World() as w:
         w.add_table()
-        for path, (x, y), a in zip(urdfs, xy, yaw, strict=True):
-            w.load_urdf(path, (float(x), float(y), 0.0), (0.0, 0.0, math.sin(a / 2), math.cos(a / 2)))
+        for k, (path, (x, y), a) in enumerate(zip(urdfs, xy, yaw, strict=True)):
+            h = heads[k] if heads else 0.0
+            c, s = math.cos(a / 2), math.sin(a / 2)
+            # a half turn about x after the yaw: the quaternion (x, y, z, w) of Rz(a) Rx(pi)
+            orn = (c, s, 0.0, 0.0) if h > 0 else (0.0, 0.0, s, c)
+            w.load_urdf(path, (float(x), float(y), h), orn)
+        if heads:
+            w.step(60)  # a piece on its head settles onto its crown
         return render(w, spec, CameraNoise.typical() if noisy else None, rng if noisy else None)
 
 
@@ -73,8 +80,10 @@ class Sample:
     noisy: bool = False
 
 
-def collect_samples(kinds: Mapping[str, str], spec: CameraSpec, cfg: CalibrateConfig) -> list[Sample]:
-    """Detections of the calibration renders, each matched to the layout it was rendered from."""
+def collect_samples(kinds: Mapping[str, str], spec: CameraSpec, cfg: CalibrateConfig,
+                    heads: Mapping[str, float] | None = None) -> list[Sample]:
+    """Detections of the calibration renders, each matched to the layout it was rendered from; the types in
+    `heads` stand on their head (the value: their height)."""
     rng = np.random.default_rng(cfg.seed)
     grid = grid_positions(cfg)
     types = list(kinds)
@@ -88,7 +97,8 @@ def collect_samples(kinds: Mapping[str, str], spec: CameraSpec, cfg: CalibrateCo
         assign = rng.permutation(np.tile(np.arange(len(types)), reps))[: len(grid)]
         xy = grid + rng.uniform(-cfg.jitter, cfg.jitter, grid.shape)
         yaw = rng.uniform(-math.pi, math.pi, len(grid))
-        frame = _render_layout([kinds[types[a]] for a in assign], xy, yaw, spec, r >= cfg.renders_clean, rng)
+        frame = _render_layout([kinds[types[a]] for a in assign], xy, yaw, spec, r >= cfg.renders_clean, rng,
+                               [heads[types[a]] for a in assign] if heads else ())
         for det in detect(frame, params).items:
             c = object_centre(det, spec)[:2]
             k = int(np.argmin(np.linalg.norm(xy - c, axis=1)))
@@ -174,6 +184,33 @@ def scene_kinds() -> tuple[dict[str, str], dict[str, str]]:
     return urdfs, shapes
 
 
+def head_kinds() -> tuple[dict[str, str], dict[str, float]]:
+    """The reference of every kind that stands one way only (a chess piece) standing on its head: its type name
+    (see `classify.upside_down`), asset and height. Kinds alike on both ends need none."""
+    from arrange.scenes.kinds import CHESS_KINDS, PACK_KINDS
+
+    kinds = {t: k for t, k in {**CHESS_KINDS, **PACK_KINDS}.items() if len(k.rest_axes) == 1}
+    return ({upside_down(t): k.urdf for t, k in kinds.items()}, {upside_down(t): k.height for t, k in kinds.items()})
+
+
+def calibrate(spec: CameraSpec, cfg: CalibrateConfig) -> Calibration:
+    """References of every kind standing (the renders of `cfg`), then of those that stand one way only on their
+    head (renders of their own, seeded one further)."""
+    kinds, shapes = scene_kinds()
+    cal = fit(collect_samples(kinds, spec, cfg), spec, list(kinds), shapes)
+    heads, heights = head_kinds()
+    on_head = fit(collect_samples(heads, spec, replace(cfg, seed=cfg.seed + 1), heights), spec, list(heads))
+    return merged(cal, on_head)
+
+
+def merged(a: Calibration, b: Calibration) -> Calibration:
+    """One calibration holding the types of `a`, then those of `b` (the same features and camera)."""
+    if a.features != b.features:
+        raise ValueError(f"features: {a.features} against {b.features}")
+    return Calibration(a.types + b.types, a.features, np.vstack([a.mean, b.mean]), np.vstack([a.std, b.std]),
+                       a.samples + b.samples, a.camera, a.centres + b.centres)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m arrange.perception.calibrate", description=__doc__)
     ap.add_argument("--out", default=str(CALIBRATION_FILE), help="where to write the calibration JSON")
@@ -183,10 +220,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     default = overhead_camera()
     spec = overhead_camera(args.width or default.width, args.height or default.height)
-    cfg = CalibrateConfig(renders_clean=args.renders, renders_noisy=args.renders)
-    kinds, shapes = scene_kinds()
-    samples = collect_samples(kinds, spec, cfg)
-    cal = fit(samples, spec, list(kinds), shapes)
+    cal = calibrate(spec, CalibrateConfig(renders_clean=args.renders, renders_noisy=args.renders))
     with open(args.out, "w") as fh:
         json.dump(cal.to_json(), fh, indent=1)
         fh.write("\n")

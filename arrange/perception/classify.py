@@ -20,6 +20,7 @@ CALIBRATION_FORMAT = "arrange-perception-calibration/1"
 # per-feature floors of the spread, so that one very repeatable feature does not dominate
 STD_FLOOR = {"top": 0.0012, "h90": 0.0015, "h50": 0.002, "radius": 0.0015, "cap_radius": 0.0015,
              "cap_elong": 0.05, "bright": 0.06, "chroma_r": 0.015, "chroma_g": 0.015}
+HEAD_SUFFIX = "@head"  # a reference type of a kind standing on its head (its base up): "wr@head"
 Z_CLIP = {"cap_elong": 4.0}  # view-dependent features: the largest normalised deviation counted
 MAX_DISTANCE = 6.0  # normalised distance (root of the squared z-sum) beyond which a blob is unknown
 
@@ -125,13 +126,22 @@ class Classification:
     best: str
     distance: float
     reason: str = ""
+    upside_down: bool = False  # it matches `best` standing on its head (with confidence)
+
+
+def upside_down(t: str) -> str:
+    """The reference type of kind `t` standing on its head."""
+    return t + HEAD_SUFFIX
 
 
 def _allowed(cal: Calibration, classes: tuple[str, ...] | None) -> list[int]:
+    """The calibrated types to compare with: `classes` (all when None) and their references on their head."""
     idx = list(range(len(cal.types))) if classes is None else [cal.types.index(c) for c in classes
                                                                if c in cal.types]
     if not idx:
         raise CalibrationError(f"classes: none of {classes!r} is calibrated (have {cal.types})")
+    if classes is not None:
+        idx += [cal.types.index(upside_down(c)) for c in classes if upside_down(c) in cal.types]
     return idx
 
 
@@ -159,9 +169,15 @@ def classify_many(features: np.ndarray, cal: Calibration, classes: tuple[str, ..
         name = cal.types[idx[best[i]]]
         conf = float(post[i])
         if dist > max_distance:
-            out.append(Classification(None, conf, name, dist, f"unlike every calibrated type (distance {dist:.1f})"))
+            out.append(Classification(None, conf, name.removesuffix(HEAD_SUFFIX), dist,
+                                      f"unlike every calibrated type (distance {dist:.1f})"))
+        elif name.endswith(HEAD_SUFFIX):
+            kind = name.removesuffix(HEAD_SUFFIX)
+            sure = conf >= min_confidence
+            out.append(Classification(None, conf, kind, dist, f"{'a' if sure else 'perhaps a'} {kind} standing on "
+                                      f"its head ({conf:.2f})", upside_down=sure))
         elif conf < min_confidence:
-            second = cal.types[idx[order[i, 1]]] if len(idx) > 1 else name
+            second = cal.types[idx[order[i, 1]]].removesuffix(HEAD_SUFFIX) if len(idx) > 1 else name
             out.append(Classification(None, conf, name, dist, f"ambiguous between {name} and {second} ({conf:.2f})"))
         else:
             out.append(Classification(name, conf, name, dist))

@@ -125,7 +125,8 @@ def locate(detections: Detections, camera: CameraSpec, calibration: Calibration 
             reason = "partly outside the image" if det.partial else (cls.reason or "unclassified")
             lying = None if det.partial or det.occluded else lying_pose(det.points)
             unknown.append(UnknownObject(xy, det.support_z, det.height, det.pixel, reason, cls.best,
-                                         cls.confidence, det.partial, lying))
+                                         cls.confidence, det.partial, lying,
+                                         cls.upside_down and not (det.partial or det.occluded)))
         else:
             pieces.append(Piece(cls.label, xy, det.support_z, det.height, cls.confidence, det.pixel, det.occluded))
     return Pieces(tuple(pieces), tuple(unknown))
