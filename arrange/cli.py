@@ -354,7 +354,7 @@ def _state_word(ok: bool) -> str:
 def summary(result: object, folder: Path, wall: float) -> str:
     """The one-screen summary of a demo run."""
     from arrange.record import combined
-    from arrange.runs import STOOD_UP, DemoResult
+    from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult
     from arrange.scenes import task_of
 
     assert isinstance(result, DemoResult)
@@ -370,8 +370,10 @@ def summary(result: object, folder: Path, wall: float) -> str:
         lines.append(f"  solve time       {result.timings.get('solve', 0.0):.1f} s")
     placed = sum(m.outcome == "placed" for m in result.moves)
     stood = sum(m.outcome == STOOD_UP for m in result.moves)
+    laid = sum(m.outcome == LAID_DOWN for m in result.moves)
     repairs = len([r for r in result.rounds if r.round > 0])
-    lines.append(f"  moves succeeded  {placed} / {len(result.moves) - stood} ({repairs} repair round(s)"
+    lines.append(f"  moves succeeded  {placed} / {len(result.moves) - stood - laid} ({repairs} repair round(s)"
+                 + (f", {laid} piece(s) on its head laid down" if laid else "")
                  + (f", {stood} lying object(s) stood up)" if stood else ")"))
     v = result.verdict
     if v is not None:

@@ -412,7 +412,9 @@ def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None 
         arm.grip(st.open_width)
         arm.move_line((gx, gy, travel), speed=prm.retreat_speed, settle=False)
         return log("not_held", None, "the fingers closed on nothing")
-    arm.move_line((gx, gy, max(travel, STAND_TURN_Z)), speed=prm.approach_speed, settle=False)
+    # (a piece on its head, far out, may have no posture that high above it: it rises to travel height only)
+    arm.move_line((gx, gy, travel if st.either_way else max(travel, STAND_TURN_Z)), speed=prm.approach_speed,
+                  settle=False)
     if arm.finger_gap() < prm.min_hold_gap:
         arm.grip(st.open_width)
         return log("not_held", None, "the object slipped out while lifting")
@@ -421,9 +423,14 @@ def run_stand_up(world: World, arm: Arm, st: StandUp, prm: ExecuteParams | None 
     sign = 1 if st.axis[0] * R[0, 0] + st.axis[1] * R[1, 0] >= 0 else -1
     up = np.array([0.0, 0.0, 1.0])
     for spot in st.spots:
-        if spot.side != sign:
+        if st.either_way:
+            sign = spot.side
+        elif spot.side != sign:
             continue
         x, y = spot.xy
+        if st.either_way and arm.move_line((x, y, max(travel, STAND_TURN_Z)), speed=prm.transit_speed, settle=False,
+                                           arc=True).ik_failures:
+            continue  # a piece on its head is carried hand down to above the spot first: the turn stays local
         b = math.atan2(y, x)
         d = np.array([-math.sin(b), math.cos(b), 0.0]) * sign  # the fingers' direction, sideways
         xt = sign * up  # the object's body (tool x, signed) upright

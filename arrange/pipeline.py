@@ -29,7 +29,17 @@ from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
 from arrange.problem import ANY_TYPE, Item, Placeholder, Problem
-from arrange.runs import STOOD_UP, DemoConfig, DemoResult, FaultReport, MoveRecord, Notice, RoundRecord, Seeds
+from arrange.runs import (
+    LAID_DOWN,
+    STOOD_UP,
+    DemoConfig,
+    DemoResult,
+    FaultReport,
+    MoveRecord,
+    Notice,
+    RoundRecord,
+    Seeds,
+)
 from arrange.scenes import SCENES, task_of
 from arrange.scenes.problems import PerceivedProblem
 from arrange.scenes.rig import overhead_camera
@@ -42,7 +52,7 @@ from arrange.sim.faults import Injector
 from arrange.sim.scene import BuiltScene, build
 from arrange.sim.world import World
 from arrange.solver import Move, SolveControl, SolveParams, solve
-from arrange.standup import NoRoom, plan_stand_up
+from arrange.standup import NoRoom, plan_lay_down, plan_stand_up
 
 PARK_SETTLE_STEPS = 30
 SCENE_SETTLE_STEPS = 30
@@ -171,14 +181,16 @@ class _Run:
         again in the next round, when the others have moved."""
         failed: list[tuple[float, float]] = []
         cleared = 0
-        for _ in range(MAX_STAND_UPS + MAX_CLEARS):
-            lying = [u for u in pieces.unknown if u.lying is not None
+        for _ in range(2 * MAX_STAND_UPS + MAX_CLEARS):
+            lying = [u for u in pieces.unknown if (u.lying is not None or u.upside_down)
                      and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in failed)]
             if not lying:
                 break
             u = lying[0]
             try:
-                st = plan_stand_up(u, pieces, self.spec)
+                # a piece on its head is laid on its side first; the next reading sees it lying
+                st = plan_stand_up(u, pieces, self.spec) if u.lying is not None else plan_lay_down(u, pieces,
+                                                                                                 self.spec)
             except NoRoom as e:
                 if e.blocker is not None and cleared < MAX_CLEARS:
                     cleared += 1
@@ -196,12 +208,15 @@ class _Run:
                 self.parked = False
             log = run_stand_up(self.world, self.arm, st)
             self.clock.add("execute", time.perf_counter() - t0)
+            what = "standing up the object lying" if u.lying is not None else "laying down the piece on its head"
             if log.outcome != "stood":
-                self.notice("move", f"standing up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {log.message}")
+                self.notice("move", f"{what} at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {log.message}")
                 failed.append(u.xy)
+            done = STOOD_UP if u.lying is not None else LAID_DOWN
             pieces = self.extra_move_done(MoveRecord(
-                len(self.moves), rnd, section, -1, -1, "", "(lying)", (float(u.xy[0]), float(u.xy[1])),
-                STOOD_UP if log.outcome == "stood" else log.outcome, 1, log.message, log.sim_seconds))
+                len(self.moves), rnd, section, -1, -1, "", "(lying)" if u.lying is not None else "(on its head)",
+                (float(u.xy[0]), float(u.xy[1])), done if log.outcome == "stood" else log.outcome, 1, log.message,
+                log.sim_seconds))
         return pieces
 
     def extra_move_done(self, mr: MoveRecord) -> Pieces:
@@ -612,7 +627,7 @@ def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: s
     for rnd in range(run.cfg.repair_rounds + 1 + len(extra)):
         run.check_stop()
         plan_spec = run.usable_spec(without_filled=stage.fresh_slots and not run.strict)
-        if rnd > 0 and run.strict and any(u.lying is not None for u in pieces.unknown):
+        if rnd > 0 and run.strict and any(u.lying is not None or u.upside_down for u in pieces.unknown):
             say(f"{prefix}stand up")
             pieces = run.stand_up(pieces, rnd, stage.section)
         if rnd > 0:

@@ -23,7 +23,7 @@ import numpy as np
 
 from arrange.camera import CameraSpec
 from arrange.problem import Item, Placeholder, Problem, dumps, write_text_atomic
-from arrange.runs import STOOD_UP, DemoResult
+from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult
 from arrange.scenes import task_of
 from arrange.scenes.rig import presentation_camera
 from arrange.sim.camera import render
@@ -380,8 +380,10 @@ def report_md(result: DemoResult, doc: dict[str, Any], files: list[str]) -> str:
                 lines.append(f"  - {side.replace('_', ' ')}: {p}")
     sol = doc["solution"]
     stood = sum(m["outcome"] == STOOD_UP for m in doc["moves"])
+    laid = sum(m["outcome"] == LAID_DOWN for m in doc["moves"])
     lines += ["", f"- objects found by perception: {result.pieces_found}",
-              f"- moves: {doc['moves_placed']} of {len(doc['moves']) - stood} placed"
+              f"- moves: {doc['moves_placed']} of {len(doc['moves']) - stood - laid} placed"
+              + (f", {laid} piece(s) on its head laid down" if laid else "")
               + (f", {stood} lying object(s) stood up" if stood else "") + f", {doc['repair_rounds']} repair round(s)"]
     if sol is not None:
         lines.append(f"- tour: {sol['cost']:.3f} m ({c.method}, {sol['status']}); greedy {sol['greedy_cost']:.3f} m")

@@ -85,6 +85,7 @@ class Seeds:
 
 
 STOOD_UP = "stood up"  # the outcome of a move that stood a lying object up (item and placeholder -1, no slot)
+LAID_DOWN = "laid down"  # ... that laid a piece standing on its head on its side (to be stood up next)
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,8 @@ SPOT_RADII = (0.34, 0.62)  # m from the arm's base: where the sideways hand reac
 SPOT_STEP = 0.02  # m between candidate spots
 SPOTS_OFFERED = 16  # per side
 TRAVEL_MARGIN = 0.12  # m above the scene's tallest kind: the height the hand carries at
+HEAD_GRIP_DEPTH = 0.02  # m below the top of a piece on its head: on its stem, under the base (at most 9 mm)
+LAY_DOWN_YAWS = 8  # closing directions tried for the grip on a piece standing on its head
 
 
 @dataclass(frozen=True)
@@ -72,6 +74,8 @@ class StandUp:
     release_z: float
     travel_z: float
     seen_at: tuple[float, float]
+    either_way: bool = False  # gripped along the hand's axis (a piece on its head, laid down): the hand may turn
+    # to either side
 
 
 class NoRoom(ValueError):
@@ -114,6 +118,36 @@ def plan_stand_up(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z
     travel = max(k.height for k in spec.kinds.values()) + TRAVEL_MARGIN
     return StandUp((gx, gy, gz), yaw, open_width, ly.axis, s, spots, surface_z,
                    surface_z + max(s + RELEASE_GAP, RELEASE_MIN_Z), travel, obj.xy)
+
+
+def plan_lay_down(obj: UnknownObject, pieces: Pieces, spec: SceneSpec, surface_z: float = 0.0) -> StandUp:
+    """The move that lays a piece standing on its head (`obj.upside_down`, its kind `obj.best_guess`) on its side:
+    gripped top down on its stem, turned with the hand as a stand-up turns, set down on a clear spot; lying, its
+    foot is its higher end and a stand-up stands it on its base. NoRoom when there is no way."""
+    kind = spec.kinds.get(obj.best_guess)
+    if not obj.upside_down or kind is None:
+        raise NoRoom(f"the object at ({obj.xy[0]:.3f}, {obj.xy[1]:.3f}) does not look like a piece on its head")
+    gz = obj.z + max(GRIP_Z, kind.height - HEAD_GRIP_DEPTH)
+    open_width = min(0.08, kind.max_width + OPEN_MARGIN)
+    rest = [(p.xy, p.z + p.height) for p in pieces.pieces] + [(u.xy, u.z + u.height) for u in pieces.unknown
+                                                                 if u is not obj]
+    why, blocker = "", None
+    for k in range(LAY_DOWN_YAWS):
+        yaw = math.pi * k / LAY_DOWN_YAWS
+        why, blocker = _grip_blocked(rest, obj.xy, gz, (-math.sin(yaw), math.cos(yaw)), open_width)
+        if not why:
+            break
+    if why:
+        raise NoRoom(why, blocker)
+    others = np.array([xy for xy, _ in rest]).reshape(-1, 2)
+    raised = [s_ for s_ in spec.slots if s_.pos[2] > surface_z + 0.001]
+    spots = clear_spots(obj.xy, others, raised_boxes(raised))
+    if not spots:
+        raise NoRoom("no clear spot on the table to lay the object down with the hand sideways")
+    travel = max(k.height for k in spec.kinds.values()) + TRAVEL_MARGIN
+    lying_low = 0.5 * kind.base_width + RELEASE_GAP  # its foot's rim above the table when let go
+    return StandUp((obj.xy[0], obj.xy[1], gz), yaw, open_width, (math.cos(yaw), math.sin(yaw)), 0.0, spots,
+                   surface_z, surface_z + max(lying_low, RELEASE_MIN_Z), travel, obj.xy, either_way=True)
 
 
 def _grip_blocked(rest: Sequence[tuple[tuple[float, float], float]], g: tuple[float, float], gz: float,

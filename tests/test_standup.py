@@ -10,7 +10,7 @@ import pytest
 
 from arrange.perceived import Lying, Piece, Pieces, UnknownObject
 from arrange.perception.lying import lying_pose
-from arrange.standup import CORRIDOR_HALF, NoRoom, clear_spots, plan_stand_up
+from arrange.standup import CORRIDOR_HALF, NoRoom, clear_spots, plan_lay_down, plan_stand_up
 
 
 def _lying_points(base: tuple[float, float], ang: float, length: float, r_base: float, r_top: float) -> np.ndarray:
@@ -159,6 +159,63 @@ def test_no_spot_has_an_object_under_the_forearm() -> None:
         rel = rook[0] - np.array(sp.xy)
         along, across = float(rel @ d), float(rel @ np.array([d[1], -d[0]]))
         assert not (-0.30 < along < 0.04 and abs(across) < CORRIDOR_HALF + 0.02), (sp, along, across)
+
+
+def test_a_piece_on_its_head_is_gripped_on_its_stem_to_be_laid_down() -> None:
+    """The lay-down of a rook on its head grips 2 cm below its top (under its base, on its stem), may turn the hand
+    either way, lets go with the hand's edge above the table; a lying or upright reading is no such move."""
+    spec = _scene()
+    obj = UnknownObject((0.45, 0.35), 0.0, 0.05, (0.0, 0.0), "a wr standing on its head", "wr", 1.0,
+                        upside_down=True)
+    st = plan_lay_down(obj, Pieces((), (obj,)), spec)
+    assert st.grip == pytest.approx((0.45, 0.35, 0.03)) and st.either_way and st.spots
+    assert st.release_z >= 0.036
+    with pytest.raises(NoRoom, match="does not look like a piece on its head"):
+        plan_lay_down(UnknownObject((0.45, 0.35), 0.0, 0.05, (0.0, 0.0), "?", "wr", 0.5), Pieces(()), spec)
+    crowd = tuple(Piece("wq", (0.45 + 0.04 * math.cos(a), 0.35 + 0.04 * math.sin(a)), 0.0, 0.075, 1.0, (0.0, 0.0))
+                  for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False))
+    with pytest.raises(NoRoom, match="in the way"):
+        plan_lay_down(obj, Pieces(crowd, (obj,)), spec)
+
+
+def test_the_arm_turns_a_piece_on_its_head_over() -> None:
+    """A rook standing on its head: perception marks it, the arm lays it on its side, perception reads it lying,
+    the arm stands it up; ground truth finds it on its base and perception types it."""
+    from arrange.execute import run_stand_up
+    from arrange.perception import DetectParams, detect, locate
+    from arrange.scenes.kinds import CHESS_KINDS
+    from arrange.scenes.rig import overhead_camera
+    from arrange.sim.arm import Arm
+    from arrange.sim.bullet import pb
+    from arrange.sim.camera import render
+    from arrange.sim.scene import body_base_pose, pose_of
+    from arrange.sim.world import World
+
+    spec = _scene()
+    cam = overhead_camera()
+    kind = CHESS_KINDS["wr"]
+    with World() as w:
+        w.add_table()
+        body = w.load_urdf(kind.urdf, (0.45, 0.35, kind.height + 0.0005), pb.getQuaternionFromEuler((math.pi, 0, 0.3)))
+        w.step(100)
+        arm = Arm(w)
+
+        def look() -> Pieces:
+            arm.move_line((0.3, 0.0, 0.3), 0.0)
+            w.step(60)
+            return locate(detect(render(w, cam), DetectParams(classes=tuple(sorted(CHESS_KINDS)))), cam)
+
+        (obj,) = look().unknown
+        assert obj.upside_down
+        log = run_stand_up(w, arm, plan_lay_down(obj, Pieces((), (obj,)), spec))
+        assert log.outcome == "stood", log.message
+        (lying,) = look().unknown
+        assert lying.lying is not None
+        log = run_stand_up(w, arm, plan_stand_up(lying, Pieces((), (lying,)), spec))
+        assert log.outcome == "stood", log.message
+        after = look()
+        assert [p.type for p in after.pieces] == ["wr"] and not after.unknown
+        assert pose_of(*body_base_pose(w, body)).upright
 
 
 @pytest.mark.slow
