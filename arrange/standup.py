@@ -23,7 +23,7 @@ import numpy as np
 from arrange.perceived import Pieces, UnknownObject
 from arrange.scenes.spec import SceneSpec, Slot
 
-GRIP_FROM_END = 0.008  # m, the grip stays this far inside the object's top end
+GRIP_FROM_END = 0.012  # m, the grip stays this far inside the object's top end
 MIN_GRIP_S = 0.033  # m from the foot: set down sideways, the hand's lowest edge is 3.2 cm below the tool point
 GRIP_Z = 0.013  # m above the support: the fingertips reach 1.1 cm below the tool point
 GRIP_Z_FRACTION = 0.4  # of the lying object's height: its axis, when its profile was not measured
