@@ -5,6 +5,10 @@ fingers point sideways with the object's foot down, lowers it onto a clear spot 
 object is then read, typed and planned as any other. This module is the plan of that move, pure geometry over
 what perception saw (never the simulator's poses); the arm's motions are `execute.run_stand_up`.
 
+A chess piece standing on its head is turned over in two such moves: gripped top down on its stem, carried above
+a clear spot and turned the same way, it ends lying on its side (`plan_lay_down`); lying, its foot is its higher
+end, and a stand-up sets it on its base.
+
 Set down with the hand sideways, the hand (21 cm across its closing direction) and the wrist reach low beside
 the object, so the spot needs a clear corridor on the table behind it: no object seen, no raised fixture (board,
 tray). The hand points along the tangent of the arm's reach circle (a quarter turn of the wrist either way
