@@ -255,7 +255,8 @@ def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecutePar
     arm.set_fingers(st.open_width)
     pick_yaw = st.pick_yaw
     r = tally.add(arm.move_line((px, py, travel), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
-    # the closing directions that grip the object alike (a quarter turn: the retries' other grip)
+    # closing directions to try where the arm's reach is in question: a flat-faced object's and a quarter turn from
+    # it (the retries' other grip), six for a round one
     turns = (0.0, 0.5 * math.pi) if st.flat_faces else tuple(k * math.pi / 6 for k in range(6))
     if r.ik_failures:
         # near the arm's base the line there may leave the reachable postures although its end is reachable

@@ -86,12 +86,12 @@ def pose_of(pos: tuple[float, float, float], orn: tuple[float, float, float, flo
         return ObjectPose(pos=pos, orn=orn, yaw=yaw, tilt=math.acos(max(-1.0, min(1.0, float(m[8])))))
     rot = [[float(m[3 * r + c]) for c in range(3)] for r in range(3)]
 
-    def world(a: tuple[float, float, float]) -> tuple[float, ...]:
+    def to_world(a: tuple[float, float, float]) -> tuple[float, ...]:
         return tuple(sum(rot[r][c] * a[c] for c in range(3)) for r in range(3))
 
-    up = max((world(a) for a in kind.rest_axes), key=lambda w: w[2])
-    half = 0.5 * kind.height
-    axis = world((0.0, 0.0, 1.0))
+    up = max((to_world(a) for a in kind.rest_axes), key=lambda w: w[2])
+    half = 0.5 * kind.height  # a cube's side axes have the same half extent
+    axis = to_world((0.0, 0.0, 1.0))
     centre = [pos[r] + half * axis[r] for r in range(3)]
     base = (centre[0] - half * up[0], centre[1] - half * up[1], centre[2] - half * up[2])
     return ObjectPose(pos=base, orn=orn, yaw=yaw, tilt=math.acos(max(-1.0, min(1.0, up[2]))))
