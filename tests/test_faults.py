@@ -127,3 +127,16 @@ def test_a_piece_dropped_on_its_side_is_stood_up_and_placed(tmp_path: Path) -> N
     assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
     assert any(m["outcome"] == "stood up" for m in doc["moves"])
     assert "stood up" in (tmp_path / "report.md").read_text()
+
+
+@pytest.mark.slow
+def test_a_piece_dropped_on_its_head_is_turned_over_and_placed(tmp_path: Path) -> None:
+    """Chess, seed 5: the slip drops a rook onto its crown; perception reads it as a rook on its head (not one
+    standing), the arm lays it on its side and stands it up, and the run ends correct by both readings."""
+    code, doc = _run(tmp_path, "chess", "--seed", "5", "--faults", "slip")
+    fs = doc["final_state"]
+    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    outcomes = [m["outcome"] for m in doc["moves"]]
+    assert "laid down" in outcomes and "stood up" in outcomes
+    assert outcomes.index("laid down") < outcomes.index("stood up")
+    assert "on its head laid down" in (tmp_path / "report.md").read_text()
