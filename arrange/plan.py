@@ -272,9 +272,14 @@ def make_plan(
 
         pick_yaw, pick_cl = choose(cands, pick, open_w, yaw_now)
         # neighbours in the way at every yaw (an object between full compartments): open less wide, down to
-        # `min_open_margin` a side, and take the widest opening that clears them (or the one that comes closest)
+        # `min_open_margin` a side beyond the widest part the fingertips pass on the way down (a rook's crown),
+        # and take the widest opening that clears them (or the one that comes closest)
+        if symmetric:
+            passed = 2 * max((r for _, z1, r in profiles[it.type] if z1 > gz + FINGER_BOTTOM), default=0.0)
+        else:
+            passed = _max_width(kd) if item_yaw is None else kd.width
         narrow = open_w - 0.001
-        while pick_cl < 0.0 and narrow >= kd.width + 2 * prm.min_open_margin - 1e-9:
+        while pick_cl < 0.0 and narrow >= max(kd.width, passed) + 2 * prm.min_open_margin - 1e-9:
             yaw_n, cl_n = choose(cands, pick, narrow, yaw_now)
             if cl_n > pick_cl + 1e-9:
                 open_w, pick_yaw, pick_cl = narrow, yaw_n, cl_n

@@ -146,6 +146,18 @@ def test_plan_opens_less_wide_between_neighbours_on_every_side():
     assert st.release_width <= st.open_width
 
 
+def test_a_narrower_opening_still_passes_over_a_rooks_crown():
+    """A rook among pawns 4 cm away on every side, in the fingers' way at the usual opening: the opening may
+    shrink, never below the crown the fingertips pass on the way down to its stem (2.9 cm) plus 3 mm a side."""
+    spec = _spec("chess", 1)
+    around = [(0.45 + 0.04 * math.cos(a), 0.30 + 0.04 * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 8,
+                                                                                          endpoint=False)]
+    prob = spec.problem([(0.45, 0.30), *around], ["wr"] + ["wp"] * len(around))
+    slot = next(p for p, s in enumerate(spec.slots) if s.type == "wr")
+    st = make_plan(prob, (Move(0, slot),), spec).steps[0]
+    assert st.open_width >= 0.029 + 2 * 0.003 - 1e-9
+
+
 # --- execution ------------------------------------------------------------------
 
 
