@@ -176,7 +176,8 @@ class _Run:
 
     def stand_up(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
         """Stand up the objects perception sees lying on their side (one at a time, each planned from a fresh
-        reading), so that they can be typed and planned; returns the reading after the last. A neighbour standing
+        reading; a piece seen on its head is laid on its side first), so that they can be typed and planned;
+        returns the reading after the last. A neighbour standing
         where the hand must go is moved aside first (`clear_way`); one that still cannot be stood up is tried
         again in the next round, when the others have moved."""
         failed: list[tuple[float, float]] = []
