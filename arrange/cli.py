@@ -56,6 +56,7 @@ def _checked(convert: Callable[[str], T], ok: Callable[[T], bool], what: str) ->
 
 _positive_float = _checked(float, lambda v: 0 < v < float("inf"), "a positive number of seconds")
 _nonneg_int = _checked(int, lambda v: v >= 0, "a non-negative integer")
+_positive_int = _checked(int, lambda v: v >= 1, "a positive integer")
 _gap = _checked(float, lambda v: 0 <= v < 1, "a relative gap 0 <= gap < 1 (e.g. 0.001)")
 
 
@@ -70,6 +71,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", choices=METHODS, default="mip", help="solver (default: mip, exact with HiGHS)")
     s.add_argument("--solver", default="CBC", help="with --method pulp: the PuLP solver (CBC, HiGHS, GUROBI, ...)")
     s.add_argument("--time-limit", type=_positive_float, default=None, metavar="S", help="stop after S seconds")
+    s.add_argument("--node-limit", type=_positive_int, default=None, metavar="N",
+                   help="mip on rearrangement problems: stop each search after N branch-and-bound nodes (a limit "
+                        "of work: the same answer on any machine, unless the time limit comes first)")
     s.add_argument("--gap", type=_gap, default=0.0, help="relative gap at which to stop (default 0: prove optimality)")
     s.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of the solver (default 0)")
     s.add_argument("--threads", type=int, default=1, help="solver threads (default 1)")
@@ -179,7 +183,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     try:
         problem = _read_problem(args)
         params = SolveParams(method=args.method, time_limit=args.time_limit, rel_gap=args.gap, seed=args.seed,
-                             threads=args.threads, shaking=ShakingParams(args.max_orders, args.prune),
+                             threads=args.threads, node_limit=args.node_limit,
+                             shaking=ShakingParams(args.max_orders, args.prune),
                              pulp=PulpParams(args.solver))
     except (ProblemError, ValueError) as e:
         print(f"arrange solve: {e}", file=sys.stderr)

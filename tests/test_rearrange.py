@@ -280,6 +280,26 @@ def test_time_limit_gives_feasible_with_bound():
     assert sol.bound < sol.cost and 0 < sol.gap < 1
 
 
+def test_node_limit_ends_the_search_by_work_not_by_the_clock():
+    """With a node limit the search stops after that many branch-and-bound nodes, with no time limit at all:
+    the answer says so and two runs give the same plan; a limit below 1 is refused by name."""
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver.rearrange.events import EventModel
+    from arrange.solver.rearrange.layout import Layout
+    from arrange.solver.rearrange.mip import solve_events
+
+    fin = final_placement(path("rearrange", "games", "legal_1750.pgn"))
+    p = rearrangement_problem(START_PLACEMENT, fin, 0.1, "legal_setup").problem
+    runs = [solve_events(EventModel(Layout(p), 0), SolveParams(method="mip"), None, None, max_nodes=1)
+            for _ in range(2)]
+    for r in runs:
+        assert not r.proven and r.message == "node limit reached" and r.stats["mip_nodes"] <= 1
+        assert r.tour is not None and check(p, r.tour).feasible and r.bound < r.cost
+    assert runs[0].tour == runs[1].tour
+    with pytest.raises(ValueError, match="node_limit: expected a positive integer, got 0"):
+        SolveParams(method="mip", node_limit=0)
+
+
 def test_stopped_before_any_lp_still_has_a_finite_bound():
     """With no time for the model's first LP, the answer is still feasible with a finite bound below the cost."""
     from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
@@ -326,3 +346,5 @@ def test_cli_infeasible_and_bad_files(tmp_path: Path, data_dir: Path):
     bad.write_text(json.dumps(_doc(items=[{"pos": [0.3, 0.0], "type": "wq", "at": 12}])))
     out = _cli("solve", str(bad))
     assert out.returncode == 2 and "bad.json: items[0].at: placeholder 12 is out of range" in out.stderr
+    out = _cli("solve", str(data_dir / "rearrange" / "tiny" / "rearrange_11_08.json"), "--node-limit", "0")
+    assert out.returncode == 2 and "--node-limit: expected a positive integer, got '0'" in out.stderr

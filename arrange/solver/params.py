@@ -234,7 +234,10 @@ class PulpParams:
 class SolveParams:
     """One solve: the method, what every method reads (time limit, gap, threads, seed, output, warm start),
     and each method's own parameters, nested: `SolveParams(method="heuristic", heuristic=HeuristicParams(...))`.
-    `buffer_uses` belongs to the rearrangement mip: items a placeholder may hold in passing (None: by size)."""
+    `buffer_uses` and `node_limit` belong to the rearrangement mip: items a placeholder may hold in passing (None:
+    by size), and branch-and-bound nodes per phase (None: no limit). A node limit bounds the work, not the time:
+    a solve that ends by it, or by a proof, gives the same answer on any machine; one cut by the time limit
+    may not."""
 
     method: str = "mip"
     time_limit: float | None = None
@@ -244,6 +247,7 @@ class SolveParams:
     verbose: bool = False
     warm_start: bool = True  # mip: start from a heuristic tour
     buffer_uses: int | None = None
+    node_limit: int | None = None
     heuristic: HeuristicParams = field(default_factory=HeuristicParams)
     bound: BoundParams = field(default_factory=BoundParams)
     links: LinkParams = field(default_factory=LinkParams)
@@ -265,6 +269,9 @@ class SolveParams:
             raise ValueError(f"seed: expected a non-negative integer, got {self.seed!r}")
         if self.buffer_uses is not None and self.buffer_uses < 0:
             raise ValueError(f"buffer_uses: expected a non-negative integer, got {self.buffer_uses!r}")
+        if self.node_limit is not None and (isinstance(self.node_limit, bool) or not isinstance(self.node_limit, int)
+                                            or self.node_limit < 1):
+            raise ValueError(f"node_limit: expected a positive integer, got {self.node_limit!r}")
         for name, kind in (("heuristic", HeuristicParams), ("bound", BoundParams), ("links", LinkParams),
                            ("arcs", ArcParams), ("branch", BranchParams), ("shaking", ShakingParams),
                            ("pulp", PulpParams)):

@@ -2,7 +2,7 @@
 
 - `mip`: the event-routing model (`events`) solved by HiGHS (`mip`): assignment, which items move, buffers
   and order together; proven optimal over plans in which each item moves at most twice and each placeholder
-  holds at most `buffer_uses` items in passing.
+  holds at most `buffer_uses` items in passing. `node_limit` caps its searches by work, not by the clock.
 - `bruteforce`: A* over all move sequences (no limit on moves), for tiny problems.
 - `greedy`: the chess-robot baseline (`greedy`).
 - `heuristic`: the greedy plan improved by local search (`improve`), with the root LP bound of the model.
@@ -144,25 +144,27 @@ DIRECT_SHARE = 0.4  # of the time left: the first phase, on plans that pass noth
 def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
     """Two phases: the model without buffer copies (every item moves at most once, straight to its end) gives a
     good plan quickly; the full model then starts from it and proves (or bounds) over plans through buffers too.
-    The first phase's bound holds for direct plans only and is never reported."""
+    The first phase's bound holds for direct plans only and is never reported. With a node limit the local
+    search runs to its end (as long as the time limit allows), so that no clock share decides the start."""
     from arrange.solver.check import check
     from arrange.solver.rearrange.events import EventModel
     from arrange.solver.rearrange.mip import solve_events
 
     k = buffer_uses(layout.problem, params)
-    budget = None if deadline is None else time.perf_counter() + 0.1 * (deadline - time.perf_counter())
+    share = 0.5 if params.node_limit is not None else 0.1
+    budget = None if deadline is None else time.perf_counter() + share * (deadline - time.perf_counter())
     start = start_plan(layout, budget) if params.warm_start else None
     stats: dict[str, float] = {"buffer_uses": float(k)}
     if k > 0:
         now = time.perf_counter()
         first = now + DIRECT_SHARE * (deadline - now) if deadline is not None else None
-        direct = solve_events(EventModel(layout, 0), params, start, first)
+        direct = solve_events(EventModel(layout, 0), params, start, first, max_nodes=params.node_limit)
         stats["direct_seconds"] = time.perf_counter() - now
         stats["direct_proven"] = float(direct.proven)
         if direct.tour is not None and (start is None or direct.cost < check(layout.problem, start).cost - 1e-9):
             start = direct.tour
     model = EventModel(layout, k)
-    res = solve_events(model, params, start, deadline)
+    res = solve_events(model, params, start, deadline, max_nodes=params.node_limit)
     stats.update(res.stats)
     scope = f"each item moves at most twice, each placeholder holds at most {k} item(s) in passing"
     if res.infeasible:

@@ -87,18 +87,20 @@ class _Solver:
 
 def solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
                  extra_rows: list[tuple[list[int], list[float], float, float]] | None = None,
-                 max_lp_rounds: int = 60, max_mip_rounds: int = 200, mtz: bool = True) -> EventResult:
-    """Solve the model to proven optimality (or until `deadline`, a `time.perf_counter()` value)."""
+                 max_lp_rounds: int = 60, max_mip_rounds: int = 200, mtz: bool = True,
+                 max_nodes: int | None = None) -> EventResult:
+    """Solve the model to proven optimality, or until `deadline` (a `time.perf_counter()` value) or until
+    HiGHS has searched `max_nodes` branch-and-bound nodes over all its runs (a limit of work, not of time)."""
     s = _Solver(model, params, extra_rows, mtz)
     unwatch = interrupt_at(s.h, deadline)
     try:
-        return _solve_events(model, params, incumbent, deadline, s, max_lp_rounds, max_mip_rounds)
+        return _solve_events(model, params, incumbent, deadline, s, max_lp_rounds, max_mip_rounds, max_nodes)
     finally:
         unwatch()
 
 
 def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
-                  s: _Solver, max_lp_rounds: int, max_mip_rounds: int) -> EventResult:
+                  s: _Solver, max_lp_rounds: int, max_mip_rounds: int, max_nodes: int | None) -> EventResult:
     problem = model.layout.problem
     stats = {"arcs": float(model.n_arcs), "nodes": float(model.n_nodes), "cuts": 0.0, "lp_rounds": 0.0,
              "mip_solves": 0.0, "mip_nodes": 0.0}
@@ -156,6 +158,12 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         if not time_left(h, deadline):
             message = "time limit reached"
             break
+        if max_nodes is not None:
+            left = max_nodes - int(stats["mip_nodes"])
+            if left <= 0:
+                message = "node limit reached"
+                break
+            h.setOptionValue("mip_max_nodes", left)
         if best_x is not None and use_start:
             sol = highspy.HighsSolution()
             full = best_x
@@ -210,9 +218,9 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         if st == MS.kOptimal:
             bound = max(bound, run_bound)
             continue
-        if st in (MS.kTimeLimit, MS.kInterrupt):
+        if st in (MS.kTimeLimit, MS.kInterrupt, MS.kSolutionLimit):
             bound = max(bound, run_bound)
-            message = "time limit reached"
+            message = "node limit reached" if st == MS.kSolutionLimit else "time limit reached"
             break
         message = f"HiGHS stopped with status {h.modelStatusToString(st)}"
         break
