@@ -40,13 +40,16 @@ def new_highs(params: SolveParams | None = None) -> highspy.Highs:
 
 def configure(h: highspy.Highs, params: SolveParams) -> None:
     """Output, threads, seed and gaps from `params`; presolve off: it costs more than it saves once cut rounds
-    have tightened a model, and with a starting solution it once produced a wrong "optimal" answer."""
+    have tightened a model, and with a starting solution it once produced a wrong "optimal" answer. No analytic
+    centre at a MIP's root: HiGHS computes it by an interior-point solve that neither its time limit nor an
+    interrupt stops (55 s past a 10 s limit on a 32-piece rearrangement's full model, 1.45 M nonzeros)."""
     h.setOptionValue("output_flag", bool(params.verbose))
     h.setOptionValue("threads", int(params.threads))
     h.setOptionValue("random_seed", int(params.seed))
     h.setOptionValue("mip_rel_gap", float(params.rel_gap))
     h.setOptionValue("mip_abs_gap", 0.0 if params.rel_gap == 0.0 else 1e-6)
     h.setOptionValue("presolve", "off")
+    h.setOptionValue("mip_find_analytic_centre", False)
 
 
 def time_left(h: highspy.Highs, deadline: float | None, reserve: float = 0.0,
