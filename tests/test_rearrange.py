@@ -6,6 +6,7 @@ import json
 import math
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -298,6 +299,17 @@ def test_node_limit_ends_the_search_by_work_not_by_the_clock():
     assert runs[0].tour == runs[1].tour
     with pytest.raises(ValueError, match="node_limit: expected a positive integer, got 0"):
         SolveParams(method="mip", node_limit=0)
+
+
+def test_time_limit_holds_on_a_large_full_model(data_dir: Path):
+    """The demo's 32-piece set-up as it perceived it: HiGHS's analytic centre at the full model's root ignored
+    the time limit (72-84 s on a 20 s limit); with it off the solve ends within a few seconds of its limit."""
+    p = load(data_dir / "rearrange" / "perceived" / "lasker_thomas_1912_setup_seed1.json")
+    t = time.perf_counter()
+    sol = solve(p, SolveParams(method="mip", time_limit=12.0))
+    took = time.perf_counter() - t
+    assert sol.status == "feasible" and check(p, sol.tour).feasible
+    assert took < 12.0 + 10.0, f"a 12 s solve took {took:.1f} s"
 
 
 def test_stopped_before_any_lp_still_has_a_finite_bound():
