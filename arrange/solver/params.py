@@ -236,7 +236,7 @@ class SolveParams:
     and each method's own parameters, nested: `SolveParams(method="heuristic", heuristic=HeuristicParams(...))`.
     `buffer_uses` and `node_limit` belong to the rearrangement mip: items a placeholder may hold in passing (None:
     by size), and branch-and-bound nodes per phase (None: no limit). A node limit bounds the work, not the time:
-    a solve that ends by it, or by a proof, gives the same answer on any machine; one cut by the time limit
+    a solve that ends by it, or by a proof, gives the same answer on every run; one cut by the time limit
     may not."""
 
     method: str = "mip"
