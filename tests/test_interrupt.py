@@ -145,11 +145,12 @@ def test_sigterm_stops_a_typed_solve(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_second_sigint_aborts_at_once(large: Path) -> None:
     """A second SIGINT while the first one's stop is under way (in the LP phase, where answering takes a moment)
-    ends the process at once with exit 130 and no answer."""
+    ends the process at once with exit 130 and no answer. The second follows within 10 ms: on an idle machine
+    the first stop's answer can be out within 100 ms."""
     run = Solve(large)
     run.wait_for(" LP, round")
     run.signal(signal.SIGINT)
-    run.signal(signal.SIGINT, after=0.1)
+    run.signal(signal.SIGINT, after=0.01)
     code, out, err, waited = run.finish()
     assert code == 130
     assert out == ""
