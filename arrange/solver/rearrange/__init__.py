@@ -139,19 +139,21 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
 
 
 DIRECT_SHARE = 0.4  # of the time left: the first phase, on plans that pass nothing through a buffer
+START_SHARE = 0.1  # of the time left: the local-search start (with a node limit: START_SHARE_WORK)
+START_SHARE_WORK = 0.5
 
 
 def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
     """Two phases: the model without buffer copies (every item moves at most once, straight to its end) gives a
     good plan quickly; the full model then starts from it and proves (or bounds) over plans through buffers too.
     The first phase's bound holds for direct plans only and is never reported. With a node limit the local
-    search runs to its end (as long as the time limit allows), so that no clock share decides the start."""
+    search gets half the time instead of a tenth, so that it ends at its local optimum, not at a clock share."""
     from arrange.solver.check import check
     from arrange.solver.rearrange.events import EventModel
     from arrange.solver.rearrange.mip import solve_events
 
     k = buffer_uses(layout.problem, params)
-    share = 0.5 if params.node_limit is not None else 0.1
+    share = START_SHARE_WORK if params.node_limit is not None else START_SHARE
     budget = None if deadline is None else time.perf_counter() + share * (deadline - time.perf_counter())
     start = start_plan(layout, budget) if params.warm_start else None
     stats: dict[str, float] = {"buffer_uses": float(k)}
