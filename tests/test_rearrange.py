@@ -252,6 +252,51 @@ def test_chess_reset_heuristic_and_greedy(data_dir: Path):
     assert check(p, h.tour).feasible and h.cost <= g.cost + 1e-9 and h.bound <= h.cost + 1e-9
 
 
+def test_local_search_gains_are_the_simulated_ones():
+    """Every neighbour the local search ranks by its computed change of cost changes the simulated cost by
+    exactly that much when it is feasible, on a 32-piece set-up (relocations, reversals, exchanges of end
+    spots and moves to free storage spots all occur)."""
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver.rearrange.greedy import greedy_plan
+    from arrange.solver.rearrange.improve import Sim, apply, candidates
+    from arrange.solver.rearrange.layout import Layout
+
+    fin = final_placement(path("rearrange", "games", "evergreen_1852.pgn"))
+    p = rearrangement_problem(START_PLACEMENT, fin, 0.1, "evergreen_setup").problem
+    lay = Layout(p)
+    sim = Sim(lay)
+    plan = [(mv.item, mv.placeholder) for mv in greedy_plan(lay)]
+    base = sim.cost(plan)
+    gains, rows = candidates(sim, plan, limit=10**6)
+    kinds = set()
+    checked = 0
+    for gain, (kind, a, b, c) in zip(gains.tolist(), rows.tolist(), strict=True):
+        value = sim.cost(apply(plan, kind, a, b, c))
+        if value is not None:
+            assert value - base == pytest.approx(gain, abs=1e-9), (kind, a, b, c)
+            kinds.add(kind)
+            checked += 1
+    assert kinds == {0, 1, 2, 3} and checked > 20
+
+
+def test_iterated_local_search_is_repeatable_and_beats_its_start():
+    """From the greedy plan of a 32-piece reset the search returns the same plan on every run (its kicks
+    are seeded, their number fixed), no dearer than the greedy's and accepted by the checker."""
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver.rearrange.greedy import greedy_plan
+    from arrange.solver.rearrange.improve import improve
+    from arrange.solver.rearrange.layout import Layout
+
+    fin = final_placement(path("rearrange", "games", "legal_1750.pgn"))
+    p = rearrangement_problem(START_PLACEMENT, fin, 0.1, "legal_setup").problem
+    lay = Layout(p)
+    g = greedy_plan(lay)
+    runs = [improve(lay, g, kicks=40) for _ in range(2)]
+    assert runs[0] == runs[1]
+    verdict = check(p, runs[0])
+    assert verdict.feasible and verdict.cost < check(p, g).cost - 1e-6
+
+
 def test_mip_starts_from_the_best_direct_plan():
     """The mip first solves the model without buffers (each piece moves once, straight to its square): on a
     32-piece reset that phase proves its optimum quickly, and the answer within the limit is never worse."""

@@ -5,7 +5,7 @@
   holds at most `buffer_uses` items in passing. `node_limit` caps its searches by work, not by the clock.
 - `bruteforce`: A* over all move sequences (no limit on moves), for tiny problems.
 - `greedy`: the chess-robot baseline (`greedy`).
-- `heuristic`: the greedy plan improved by local search (`improve`), with the root LP bound of the model.
+- `heuristic`: the greedy plan improved by iterated local search (`improve`), with the root LP bound of the model.
 
 `pulp` and `shaking` refuse these problems (SolverError naming the fields).
 """
@@ -104,15 +104,15 @@ def _bruteforce(problem: Problem) -> _Answer:
     return _Answer(res.tour, "optimal", res.cost, "", stats)
 
 
-def start_plan(layout: Layout, deadline: float | None) -> Tour | None:
-    """The greedy plan improved by local search (None when the greedy finds none)."""
+def start_plan(layout: Layout, deadline: float | None, seed: int = 0) -> Tour | None:
+    """The greedy plan improved by iterated local search from `seed` (None when the greedy finds none)."""
     from arrange.solver.rearrange.greedy import greedy_plan
     from arrange.solver.rearrange.improve import improve
 
     tour = greedy_plan(layout)
     if tour is None:
         return None
-    return improve(layout, tour, deadline)
+    return improve(layout, tour, deadline, seed=seed)
 
 
 def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
@@ -120,7 +120,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
     from arrange.solver.rearrange.mip import root_bound
 
     budget = None if deadline is None else time.perf_counter() + 0.5 * (deadline - time.perf_counter())
-    tour = start_plan(layout, budget)
+    tour = start_plan(layout, budget, params.seed)
     model = EventModel(layout, buffer_uses(layout.problem, params))
     bound, stats = root_bound(model, params, deadline)
     bound = max(bound, layout.simple_bound())
@@ -139,7 +139,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
 
 
 DIRECT_SHARE = 0.4  # of the time left: the first phase, on plans that pass nothing through a buffer
-START_SHARE = 0.1  # of the time left: the local-search start (with a node limit: START_SHARE_WORK)
+START_SHARE = 0.3  # of the time left: the local-search start (with a node limit: START_SHARE_WORK)
 START_SHARE_WORK = 0.5
 
 
@@ -155,7 +155,7 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
     k = buffer_uses(layout.problem, params)
     share = START_SHARE_WORK if params.node_limit is not None else START_SHARE
     budget = None if deadline is None else time.perf_counter() + share * (deadline - time.perf_counter())
-    start = start_plan(layout, budget) if params.warm_start else None
+    start = start_plan(layout, budget, params.seed) if params.warm_start else None
     stats: dict[str, float] = {"buffer_uses": float(k)}
     if k > 0:
         now = time.perf_counter()

@@ -1,10 +1,12 @@
-"""Local search on a move sequence: move a run of one to three consecutive moves elsewhere in the order, or
-exchange the end spots of two items that may end on each other's spots, keeping every sequence feasible
-(simulated occupancy).
+"""Local search on a move sequence, with kicks: relocate a run of one to three consecutive moves, reverse a run,
+exchange the end spots of two items, or send an item's last move to a free spot; then perturb the best plan
+(exchange two neighbouring runs, exchange two end spots) and search again (iterated local search).
 
-A plan is a list of moves (item, placeholder); `plan_cost` simulates it and returns its cost, or None when
-a move meets an occupied spot or the end state breaks a rule. First improvement, until a pass finds none
-or the deadline passes.
+A plan is a list of moves (item, placeholder). Every neighbour's change of cost is computed for the whole
+neighbourhood at once from the fixed pick and place points of the moves (numpy); candidates that improve are
+simulated in order of their gain (`Sim.cost`: occupancy move by move and the end state), and the first that
+passes is taken. The kicks come from a seeded generator and their number is fixed, so the same plan comes
+back on every run unless the deadline stops the search first.
 """
 
 from __future__ import annotations
@@ -17,24 +19,35 @@ import numpy as np
 from arrange.solver.rearrange.layout import Layout
 from arrange.solver.types import Move, Tour
 
+KICKS = 150  # perturbations after the first descent
+GAIN = 1e-12  # a change smaller than this is no improvement
+STRENGTH = 6  # most perturbations in one kick
+TRIES = 40  # improving candidates simulated per step before the search gives up on the step
 
-class _Sim:
-    """Fast feasibility and cost of move sequences for one problem."""
+Plan = list[tuple[int, int]]
+
+
+class Sim:
+    """Feasibility and cost of move sequences for one problem, and the fixed points of a sequence's moves."""
 
     def __init__(self, layout: Layout) -> None:
         p = layout.problem
-        self.lay = layout
         self.n, self.m = layout.n, layout.m
         self.ixy = p.item_xy.tolist()
         self.pxy = p.place_xy.tolist()
+        self.item_xy = np.asarray(p.item_xy, dtype=float)
+        self.place_xy = np.asarray(p.place_xy, dtype=float)
         self.start, self.end = tuple(p.start), tuple(p.end)
         self.pick = p.pick_cost
         self.may_stand = p.may_stand
         self.may_end = p.may_end
         self.at = layout.start_spot.tolist()
+        self.at_arr = layout.start_spot
+        self.fill_mask = layout.fill
         self.fill = np.flatnonzero(layout.fill).tolist()
 
-    def cost(self, plan: list[tuple[int, int]]) -> float | None:
+    def cost(self, plan: Plan) -> float | None:
+        """The plan's cost, or None when a move meets an occupied spot or the end state breaks a rule."""
         where = list(self.at)
         moved = [False] * self.n
         holder = {q: i for i, q in enumerate(where) if q >= 0}
@@ -58,57 +71,187 @@ class _Sim:
             return None
         return total + math.dist(arm, self.end)
 
+    def points(self, plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+        """(n+1, 2) arrays: the start then every move's place point, and every move's pick point then the end."""
+        where = list(self.at)
+        moved = [False] * self.n
+        picks = []
+        for i, q in plan:
+            picks.append(self.pxy[where[i]] if moved[i] else self.ixy[i])
+            where[i], moved[i] = q, True
+        tail = np.array([self.start] + [self.pxy[q] for _, q in plan], dtype=float)
+        head = np.array(picks + [self.end], dtype=float)
+        return tail, head
 
-def improve(layout: Layout, tour: Tour, deadline: float | None = None) -> Tour:
-    """A plan at least as cheap as `tour`, found by relocating moves and exchanging end spots."""
-    sim = _Sim(layout)
+
+def _dist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2))
+
+
+def candidates(sim: Sim, plan: Plan, limit: int = TRIES) -> tuple[np.ndarray, np.ndarray]:
+    """The neighbours that the fixed-point arithmetic says are cheaper, best first, at most `limit`: their
+    changes of cost, and rows (kind, a, b, c). Kinds: 0 relocate run [a, a+c) before move b; 1 reverse run
+    [a, b]; 2 exchange the end spots of moves a and b; 3 send move a to placeholder b."""
+    n = len(plan)
+    tail, head = sim.points(plan)
+    d = _dist(tail, head)  # d[u, v]: from move u-1's place point (u = 0: the start) to move v's pick point
+    diag = np.diag(d)
+    gains: list[np.ndarray] = []
+    rows: list[np.ndarray] = []
+
+    def keep(delta: np.ndarray, kind: int, a: np.ndarray, b: np.ndarray, c: int | np.ndarray = 0) -> None:
+        hit = delta < -GAIN
+        if hit.any():
+            gains.append(delta[hit])
+            shape = delta.shape
+            cols = [np.full(shape, kind), np.broadcast_to(a, shape), np.broadcast_to(b, shape),
+                    np.broadcast_to(c, shape)]
+            rows.append(np.stack([x[hit] for x in cols], axis=1))
+
+    pos = np.arange(n + 1)
+    for run in (1, 2, 3):
+        if run >= n:
+            break
+        a = np.arange(n - run + 1)[:, None]
+        b = pos[None, :]
+        delta = d[b, a] + d[a + run, b] - diag[b] - diag[a] - diag[a + run] + d[a, a + run]
+        keep(np.where((b < a) | (b > a + run), delta, np.inf), 0, a, b, run)
+    if n >= 2:
+        r = np.zeros(n + 1)
+        mid = np.arange(1, n)
+        r[mid] = d[mid + 1, mid - 1]
+        rsum = np.cumsum(r)  # rsum[j] = r[1] + ... + r[j]
+        dsum = np.concatenate([[0.0], np.cumsum(diag)])  # dsum[j] = diag[0] + ... + diag[j-1]
+        a = np.arange(n)[:, None]
+        b = np.arange(n)[None, :]
+        old = dsum[np.minimum(b + 2, n + 1)] - dsum[a]  # the legs into moves a .. b+1
+        delta = d[a, b] + d[a + 1, np.minimum(b + 1, n)] + rsum[b] - rsum[a] - old
+        keep(np.where(b > a, delta, np.inf), 1, a, b)
+    last: dict[int, int] = {}
+    for k, (i, _) in enumerate(plan):
+        last[i] = k
+    fin = np.array(sorted(last.values()), dtype=np.int64)
+    items = np.array([plan[k][0] for k in fin], dtype=np.int64)
+    spots = np.array([plan[k][1] for k in fin], dtype=np.int64)
+    pick, nxt = head[fin], head[fin + 1]
+    carry = _dist(pick, sim.place_xy[spots])  # carry[x, y]: move x's item to move y's spot
+    onward = _dist(sim.place_xy[spots], nxt)  # onward[x, y]: from move x's spot to the pick after move y
+    cd, od = np.diag(carry), np.diag(onward)
+    delta = carry + carry.T - cd[:, None] - cd[None, :] + onward.T - od[:, None] + onward - od[None, :]
+    ok = sim.may_end[items[:, None], spots[None, :]] & sim.may_end[items[None, :], spots[:, None]]
+    ok &= np.triu(np.ones(ok.shape, dtype=bool), 1)
+    keep(np.where(ok, delta, np.inf), 2, fin[:, None], fin[None, :])
+    # a last move that ends off the fill spots, sent to a spot that nobody ends on
+    taken = np.zeros(sim.m, dtype=bool)
+    taken[spots] = True
+    moved = np.zeros(sim.n, dtype=bool)
+    moved[items] = True
+    stays = np.flatnonzero(~moved & (sim.at_arr >= 0))
+    taken[sim.at_arr[stays]] = True
+    free = np.flatnonzero(~taken & ~sim.fill_mask)
+    loose = np.flatnonzero(~sim.fill_mask[spots])
+    if len(free) and len(loose):
+        to = sim.place_xy[free]
+        delta = _dist(pick[loose], to) - cd[loose][:, None] + _dist(nxt[loose], to) - od[loose][:, None]
+        keep(np.where(sim.may_end[items[loose][:, None], free[None, :]], delta, np.inf), 3, fin[loose][:, None],
+             free[None, :])
+    if not gains:
+        return np.zeros(0), np.zeros((0, 4), dtype=np.int64)
+    g = np.concatenate(gains)
+    order = np.argsort(g, kind="stable")[:limit]
+    return g[order], np.concatenate(rows)[order]
+
+
+def apply(plan: Plan, kind: int, a: int, b: int, c: int) -> Plan:
+    """The neighbour that a row of `candidates` names."""
+    if kind == 0:
+        run = plan[a:a + c]
+        rest = plan[:a] + plan[a + c:]
+        at = b if b < a else b - c
+        return rest[:at] + run + rest[at:]
+    if kind == 1:
+        return plan[:a] + plan[a:b + 1][::-1] + plan[b + 1:]
+    new = list(plan)
+    if kind == 2:
+        (ia, qa), (ib, qb) = plan[a], plan[b]
+        new[a], new[b] = (ia, qb), (ib, qa)
+    else:
+        new[a] = (plan[a][0], b)
+    return new
+
+
+def _descend(sim: Sim, plan: Plan, cost: float, deadline: float | None) -> tuple[Plan, float]:
+    """Best-improvement descent to a local optimum of all four neighbourhoods."""
+    while deadline is None or time.perf_counter() <= deadline:
+        for kind, a, b, c in candidates(sim, plan)[1].tolist():
+            cand = apply(plan, kind, a, b, c)
+            value = sim.cost(cand)
+            if value is not None and value < cost - GAIN:
+                plan, cost = cand, value
+                break
+        else:
+            break
+    return plan, cost
+
+
+def _kick(sim: Sim, plan: Plan, rng: np.random.Generator) -> Plan:
+    """One to `STRENGTH` feasible perturbations of the plan in a row (a single one rarely leaves the valley of
+    a local optimum)."""
+    for _ in range(int(rng.integers(1, STRENGTH + 1))):
+        plan = _perturb(sim, plan, rng) or plan
+    return plan
+
+
+def _perturb(sim: Sim, plan: Plan, rng: np.random.Generator) -> Plan | None:
+    """A feasible perturbation of the plan: two neighbouring runs exchanged, or two end spots exchanged."""
+    n = len(plan)
+    for _ in range(20):
+        if n >= 4 and rng.random() < 0.6:
+            a = int(rng.integers(0, n - 2))
+            b = min(n - 1, a + 1 + int(rng.integers(0, 6)))
+            c = min(n, b + 1 + int(rng.integers(0, 6)))
+            cand = plan[:a] + plan[b:c] + plan[a:b] + plan[c:]
+        else:
+            last: dict[int, int] = {}
+            for k, (i, _) in enumerate(plan):
+                last[i] = k
+            ks = list(last.values())
+            ka = ks[int(rng.integers(0, len(ks)))]
+            ia, qa = plan[ka]
+            mates = [k for k in ks if k != ka and sim.may_end[ia, plan[k][1]] and sim.may_end[plan[k][0], qa]]
+            if not mates:
+                continue
+            kb = mates[int(rng.integers(0, len(mates)))]
+            ib, qb = plan[kb]
+            cand = list(plan)
+            cand[ka], cand[kb] = (ia, qb), (ib, qa)
+        if sim.cost(cand) is not None:
+            return cand
+    return None
+
+
+def improve(layout: Layout, tour: Tour, deadline: float | None = None, kicks: int = KICKS, seed: int = 0) -> Tour:
+    """A plan at least as cheap as `tour`: a descent, then `kicks` perturbations of the best plan each followed
+    by a descent (stopped early by `deadline`, a `time.perf_counter()` value)."""
+    sim = Sim(layout)
     plan = [(mv.item, mv.placeholder) for mv in tour]
-    best = sim.cost(plan)
-    if best is None:
+    cost = sim.cost(plan)
+    if cost is None:
         return tour
 
     def out_of_time() -> bool:
         return deadline is not None and time.perf_counter() > deadline
 
-    improved = True
-    while improved and not out_of_time():
-        improved = False
-        # relocate a run of consecutive moves
-        for size in (1, 2, 3):
-            for a in range(len(plan) - size + 1):
-                run = plan[a:a + size]
-                rest = plan[:a] + plan[a + size:]
-                for b in range(len(rest) + 1):
-                    if b == a:
-                        continue
-                    cand = rest[:b] + run + rest[b:]
-                    c = sim.cost(cand)
-                    if c is not None and c < best - 1e-12:
-                        plan, best, improved = cand, c, True
-                        break
-                if improved or out_of_time():
-                    break
-            if improved or out_of_time():
-                break
-        if improved:
+    best, best_cost = _descend(sim, plan, cost, deadline)
+    rng = np.random.default_rng(seed)
+    for _ in range(kicks if len(best) >= 2 else 0):
+        if out_of_time():
+            break
+        cand = _kick(sim, best, rng)
+        value = sim.cost(cand)
+        if value is None:  # pragma: no cover - every perturbation is simulated before it is kept
             continue
-        # exchange the last destinations of two items, then try each at every position
-        last: dict[int, int] = {}
-        for k, (i, _) in enumerate(plan):
-            last[i] = k
-        ks = sorted(last.values())
-        for x in range(len(ks)):
-            for y in range(x + 1, len(ks)):
-                ka, kb = ks[x], ks[y]
-                (ia, qa), (ib, qb) = plan[ka], plan[kb]
-                if not (sim.may_end[ia, qb] and sim.may_end[ib, qa]):
-                    continue
-                cand = list(plan)
-                cand[ka], cand[kb] = (ia, qb), (ib, qa)
-                c = sim.cost(cand)
-                if c is not None and c < best - 1e-12:
-                    plan, best, improved = cand, c, True
-                    break
-            if improved or out_of_time():
-                break
-    return tuple(Move(i, q) for i, q in plan)
+        cand, value = _descend(sim, cand, value, deadline)
+        if value < best_cost - GAIN:
+            best, best_cost = cand, value
+    return tuple(Move(i, q) for i, q in best)
