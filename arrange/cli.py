@@ -72,8 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--solver", default="CBC", help="with --method pulp: the PuLP solver (CBC, HiGHS, GUROBI, ...)")
     s.add_argument("--time-limit", type=_positive_float, default=None, metavar="S", help="stop after S seconds")
     s.add_argument("--node-limit", type=_positive_int, default=None, metavar="N",
-                   help="mip on rearrangement problems: stop each search after N branch-and-bound nodes (a limit "
-                        "of work: the same answer on every run, unless the time limit comes first)")
+                   help="with --method mip: stop the search after N branch-and-bound nodes (on a rearrangement, "
+                        "each of its two phases; a limit of work: the same answer on every run, unless the time "
+                        "limit comes first)")
     s.add_argument("--gap", type=_gap, default=0.0, help="relative gap at which to stop (default 0: prove optimality)")
     s.add_argument("--seed", type=_nonneg_int, default=0, help="random seed of the solver (default 0)")
     s.add_argument("--threads", type=int, default=1, help="solver threads (default 1)")

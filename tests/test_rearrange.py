@@ -346,6 +346,20 @@ def test_node_limit_ends_the_search_by_work_not_by_the_clock():
         SolveParams(method="mip", node_limit=0)
 
 
+def test_node_limit_caps_the_classic_branch_and_cut_too(data_dir: Path):
+    """On a problem without rearrangement fields the node limit caps the mip's own branch and cut: one node
+    answers feasible with a bound and says why, the same plan twice; methods without a search refuse it."""
+    p = load(data_dir / "typed" / "packing" / "packing_11.json")
+    runs = [solve(p, SolveParams(method="mip", node_limit=1)) for _ in range(2)]
+    full = solve(p, SolveParams(method="mip"))
+    for r in runs:
+        assert r.status == "feasible" and r.message == "node limit 1 reached"
+        assert r.bound <= full.cost + 1e-9 <= r.cost + 2e-9 and r.bound < r.cost
+    assert runs[0].tour == runs[1].tour and full.status == "optimal"
+    with pytest.raises(ValueError, match="node_limit: only method 'mip' has a branch-and-bound search"):
+        SolveParams(method="heuristic", node_limit=5)
+
+
 def test_time_limit_holds_on_a_large_full_model(data_dir: Path):
     """The demo's 32-piece set-up as it perceived it: HiGHS's analytic centre at the full model's root ignored
     the time limit (72-84 s on a 20 s limit); with it off the solve ends within a few seconds of its limit."""
@@ -405,3 +419,6 @@ def test_cli_infeasible_and_bad_files(tmp_path: Path, data_dir: Path):
     assert out.returncode == 2 and "bad.json: items[0].at: placeholder 12 is out of range" in out.stderr
     out = _cli("solve", str(data_dir / "rearrange" / "tiny" / "rearrange_11_08.json"), "--node-limit", "0")
     assert out.returncode == 2 and "--node-limit: expected a positive integer, got '0'" in out.stderr
+    out = _cli("solve", str(data_dir / "rearrange" / "tiny" / "rearrange_11_08.json"), "--method", "greedy",
+               "--node-limit", "3")
+    assert out.returncode == 2 and "node_limit: only method 'mip'" in out.stderr and not out.stdout

@@ -184,5 +184,8 @@ def solve(problem: Problem, params: SolveParams | None = None, control: SolveCon
                                   hres.message, control)
         return _finish(problem, hres.tour, st, bound, t0, method, msg, hres.stats)
     if method in ("mip", "pulp"):
+        if params.node_limit is not None:
+            limit = min(params.branch.max_nodes, params.node_limit)
+            params = replace(params, branch=replace(params.branch, max_nodes=limit))
         return _exact(problem, params, t0, control)
     raise SolverError(f"method {method!r} is not available")

@@ -234,8 +234,9 @@ class PulpParams:
 class SolveParams:
     """One solve: the method, what every method reads (time limit, gap, threads, seed, output, warm start),
     and each method's own parameters, nested: `SolveParams(method="heuristic", heuristic=HeuristicParams(...))`.
-    `buffer_uses` and `node_limit` belong to the rearrangement mip: items a placeholder may hold in passing (None:
-    by size), and branch-and-bound nodes per phase (None: no limit). A node limit bounds the work, not the time:
+    `buffer_uses` belongs to the rearrangement mip: items a placeholder may hold in passing (None: by size).
+    `node_limit` belongs to method mip: branch-and-bound nodes of the search (on a rearrangement, per phase;
+    on the other problems it caps `branch.max_nodes`; None: no limit). A node limit bounds the work, not the time:
     a solve that ends by it, or by a proof, gives the same answer on every run; one cut by the time limit
     may not."""
 
@@ -272,6 +273,9 @@ class SolveParams:
         if self.node_limit is not None and (isinstance(self.node_limit, bool) or not isinstance(self.node_limit, int)
                                             or self.node_limit < 1):
             raise ValueError(f"node_limit: expected a positive integer, got {self.node_limit!r}")
+        if self.node_limit is not None and self.method != "mip":
+            raise ValueError(f"node_limit: only method 'mip' has a branch-and-bound search to limit, not "
+                             f"{self.method!r}")
         for name, kind in (("heuristic", HeuristicParams), ("bound", BoundParams), ("links", LinkParams),
                            ("arcs", ArcParams), ("branch", BranchParams), ("shaking", ShakingParams),
                            ("pulp", PulpParams)):
