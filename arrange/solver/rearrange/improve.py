@@ -19,7 +19,8 @@ import numpy as np
 from arrange.solver.rearrange.layout import Layout
 from arrange.solver.types import Move, Tour
 
-KICKS = 150  # perturbations after the first descent
+KICKS = 150  # perturbations after the first descent, at most
+KICKS_PER_MOVE = 5  # and at most this many per move of the plan (small plans reach their best in few)
 GAIN = 1e-12  # a change smaller than this is no improvement
 STRENGTH = 6  # most perturbations in one kick
 TRIES = 40  # improving candidates simulated per step before the search gives up on the step
@@ -230,9 +231,11 @@ def _perturb(sim: Sim, plan: Plan, rng: np.random.Generator) -> Plan | None:
     return None
 
 
-def improve(layout: Layout, tour: Tour, deadline: float | None = None, kicks: int = KICKS, seed: int = 0) -> Tour:
-    """A plan at least as cheap as `tour`: a descent, then `kicks` perturbations of the best plan each followed
-    by a descent (stopped early by `deadline`, a `time.perf_counter()` value)."""
+def improve(layout: Layout, tour: Tour, deadline: float | None = None, kicks: int | None = None,
+            seed: int = 0) -> Tour:
+    """A plan at least as cheap as `tour`: a descent, then `kicks` perturbations of the best plan (None: KICKS,
+    or KICKS_PER_MOVE per move if fewer) each followed by a descent (stopped early by `deadline`, a
+    `time.perf_counter()` value)."""
     sim = Sim(layout)
     plan = [(mv.item, mv.placeholder) for mv in tour]
     cost = sim.cost(plan)
@@ -244,6 +247,8 @@ def improve(layout: Layout, tour: Tour, deadline: float | None = None, kicks: in
 
     best, best_cost = _descend(sim, plan, cost, deadline)
     rng = np.random.default_rng(seed)
+    if kicks is None:
+        kicks = min(KICKS, KICKS_PER_MOVE * len(best))
     for _ in range(kicks if len(best) >= 2 else 0):
         if out_of_time():
             break
