@@ -315,6 +315,19 @@ def test_mip_starts_from_the_best_direct_plan():
     assert sol.bound <= sol.cost + 1e-9
 
 
+def test_plans_through_a_buffer_are_bounded_apart():
+    """On a 32-piece set-up a pass through a buffer costs a move more: the LP bound of the plans with a pass
+    clears the start plan, so the search spends its time on the direct plans and the answer's bound is theirs."""
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+
+    fin = final_placement(path("rearrange", "games", "legal_1750.pgn"))
+    p = rearrangement_problem(START_PLACEMENT, fin, 0.1, "legal_setup").problem
+    sol = solve(p, SolveParams(method="mip", time_limit=4.0))
+    counts = sol.stats.counts
+    assert counts["passing_cleared"] == 1.0 and counts["pass_bound"] >= sol.cost - 1e-6
+    assert check(p, sol.tour).feasible and sol.bound <= sol.cost + 1e-9 and sol.gap < 0.03
+
+
 def test_time_limit_gives_feasible_with_bound():
     """Stopped before a proof, the mip answers feasible with a bound below the cost and a positive gap."""
     from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem

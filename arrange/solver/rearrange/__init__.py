@@ -121,8 +121,13 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
 
     budget = None if deadline is None else time.perf_counter() + 0.5 * (deadline - time.perf_counter())
     tour = start_plan(layout, budget, params.seed)
-    model = EventModel(layout, buffer_uses(layout.problem, params))
-    bound, stats = root_bound(model, params, deadline)
+    k = buffer_uses(layout.problem, params)
+    model = EventModel(layout, k)
+    # the smaller of two LP bounds: the direct plans', and the plans' that pass an item through a buffer
+    bound, stats = root_bound(EventModel(layout, 0) if k > 0 else model, params, deadline)
+    passing = model.passing_row() if k > 0 else None
+    if passing is not None:
+        bound = min(bound, root_bound(model, params, deadline, extra_rows=[passing])[0])
     bound = max(bound, layout.simple_bound())
     if tour is None:
         # the greedy's assignment left a cycle without a buffer: ask the model for any plan in the time left
@@ -134,45 +139,86 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
             return _Answer(None, status, res.bound, "heuristic: no plan found", stats)
         tour = res.tour
         bound = max(bound, res.bound)
-    return _Answer(tour, "feasible", bound, "local search from the greedy plan; bound: root LP of the mip model",
-                   stats)
+    return _Answer(tour, "feasible", bound, "local search from the greedy plan; bound: root LPs of the mip model "
+                   "(direct plans, plans through a buffer)", stats)
 
 
-DIRECT_SHARE = 0.4  # of the time left: the first phase, on plans that pass nothing through a buffer
+DIRECT_SHARE = 0.4  # of the time left: the direct phase, when the passing plans' LP bound leaves them open
+PASS_SHARE = 0.3  # of the time left: the LP rounds on the plans that pass an item through a buffer
 START_SHARE = 0.3  # of the time left: the local-search start (with a node limit: START_SHARE_WORK)
 START_SHARE_WORK = 0.5
 
 
+def _share(deadline: float | None, share: float) -> float | None:
+    if deadline is None:
+        return None
+    now = time.perf_counter()
+    return now + share * (deadline - now)
+
+
 def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
-    """Two phases: the model without buffer copies (every item moves at most once, straight to its end) gives a
-    good plan quickly; the full model then starts from it and proves (or bounds) over plans through buffers too.
-    The first phase's bound holds for direct plans only and is never reported. With a node limit the local
-    search gets half the time instead of a tenth, so that it ends at its local optimum, not at a clock share."""
+    """Every plan passes some item through a buffer spot or none, and the two kinds are bounded apart. First the
+    passing plans: the full model with "some copy visited" (LP cut rounds only; a pass costs a move more, so
+    their bound usually clears the start plan at once). Then the direct plans: the model without buffer copies
+    (each item moves at most once, straight to its end), searched by HiGHS with all the time left when the
+    passing plans are cleared. The answer's bound is the smaller of the two kinds' bounds; when the passing
+    plans stay open, the full model is solved as a whole after the direct phase and its bound counts too.
+    With a node limit the local search gets half the time instead of a share, and the LP rounds are not
+    cut by the clock, so that a run ended by the limit repeats."""
     from arrange.solver.check import check
     from arrange.solver.rearrange.events import EventModel
-    from arrange.solver.rearrange.mip import solve_events
+    from arrange.solver.rearrange.mip import closes, root_bound, solve_events
 
     k = buffer_uses(layout.problem, params)
-    share = START_SHARE_WORK if params.node_limit is not None else START_SHARE
-    budget = None if deadline is None else time.perf_counter() + share * (deadline - time.perf_counter())
+    by_work = params.node_limit is not None
+    budget = _share(deadline, START_SHARE_WORK if by_work else START_SHARE)
     start = start_plan(layout, budget, params.seed) if params.warm_start else None
+    best = math.inf if start is None else check(layout.problem, start).cost
     stats: dict[str, float] = {"buffer_uses": float(k)}
-    if k > 0:
-        now = time.perf_counter()
-        first = now + DIRECT_SHARE * (deadline - now) if deadline is not None else None
-        direct = solve_events(EventModel(layout, 0), params, start, first, max_nodes=params.node_limit)
-        stats["direct_seconds"] = time.perf_counter() - now
-        stats["direct_proven"] = float(direct.proven)
-        if direct.tour is not None and (start is None or direct.cost < check(layout.problem, start).cost - 1e-9):
-            start = direct.tour
-    model = EventModel(layout, k)
-    res = solve_events(model, params, start, deadline, max_nodes=params.node_limit)
-    stats.update(res.stats)
     scope = f"each item moves at most twice, each placeholder holds at most {k} item(s) in passing"
+    full = EventModel(layout, k)
+    passing = full.passing_row() if k > 0 else None
+    pass_bound = math.inf  # no plan passes an item through a buffer
+    if passing is not None:
+        now = time.perf_counter()
+        pass_bound, _ = root_bound(full, params, deadline if by_work else _share(deadline, PASS_SHARE),
+                                   extra_rows=[passing], enough=best)
+        stats["pass_bound"] = pass_bound
+        stats["pass_seconds"] = time.perf_counter() - now
+    cleared = closes(best, pass_bound, params.rel_gap) if math.isfinite(best) else math.isinf(pass_bound)
+    if k == 0 or cleared:
+        res = solve_events(EventModel(layout, 0) if k > 0 else full, params, start, deadline,
+                           max_nodes=params.node_limit)
+        stats.update(res.stats)
+        stats["passing_cleared"] = float(k > 0)
+        stats["direct_proven"] = float(res.proven)
+        if res.infeasible:
+            if math.isinf(pass_bound):
+                return _Answer(None, "infeasible", math.inf, f"no plan in which {scope}", stats)
+        elif res.tour is not None and closes(res.cost, pass_bound, params.rel_gap):
+            bound = min(res.bound, pass_bound)
+            if res.proven:
+                return _Answer(res.tour, "optimal", bound, f"optimal over plans in which {scope}", stats)
+            return _Answer(res.tour, "feasible", max(bound, layout.simple_bound()), res.message, stats)
+        elif res.tour is None and not math.isfinite(best):
+            return _Answer(None, "error", res.bound, res.message or "no plan found", stats)
+        # the direct plans are gone or the best plan known is not one of them: solve the full model
+        direct_bound = math.inf if res.infeasible else res.bound
+        start = res.tour if res.tour is not None and res.cost < best - 1e-9 else start
+    else:
+        direct = solve_events(EventModel(layout, 0), params, start, _share(deadline, DIRECT_SHARE),
+                              max_nodes=params.node_limit)
+        stats["direct_proven"] = float(direct.proven)
+        direct_bound = math.inf if direct.infeasible else direct.bound
+        if direct.tour is not None and direct.cost < best - 1e-9:
+            start = direct.tour
+    res = solve_events(full, params, start, deadline, max_nodes=params.node_limit)
+    stats.update(res.stats)
     if res.infeasible:
         return _Answer(None, "infeasible", math.inf, f"no plan in which {scope}", stats)
     if res.tour is None:
         return _Answer(None, "error", res.bound, res.message or "no plan found", stats)
     if res.proven:
         return _Answer(res.tour, "optimal", res.bound, f"optimal over plans in which {scope}", stats)
-    return _Answer(res.tour, "feasible", max(res.bound, layout.simple_bound()), res.message, stats)
+    bound = max(res.bound, min(direct_bound, pass_bound), layout.simple_bound())
+    return _Answer(res.tour, "feasible", min(bound, res.cost), res.message, stats)

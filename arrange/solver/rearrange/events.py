@@ -294,6 +294,14 @@ class EventModel:
                 lo.append(1.0 - 2 * big)
         return idx, val, np.asarray(lo), np.full(len(lo), np.inf)
 
+    def passing_row(self) -> tuple[list[int], list[float], float, float] | None:
+        """The row "some placeholder holds an item in passing" (at least one buffer copy visited), or None when
+        the model has no copies: with it the model holds exactly the plans that pass an item through a spot."""
+        if not self.copies:
+            return None
+        cols = [self.n_arcs + int(self.vis_of[u]) for u in self.BIN.tolist()]
+        return cols, [1.0] * len(cols), 1.0, np.inf
+
     def cut_coefficients(self, cut: CutRow | ConflictRow) -> tuple[list[int], list[float], float, float]:
         """Column indices, values and the bounds (lower, upper) of a cut row."""
         if isinstance(cut, ConflictRow):

@@ -36,7 +36,6 @@ class Sim:
         self.n, self.m = layout.n, layout.m
         self.ixy = p.item_xy.tolist()
         self.pxy = p.place_xy.tolist()
-        self.item_xy = np.asarray(p.item_xy, dtype=float)
         self.place_xy = np.asarray(p.place_xy, dtype=float)
         self.start, self.end = tuple(p.start), tuple(p.end)
         self.pick = p.pick_cost

@@ -23,6 +23,11 @@ from arrange.solver.types import SolveParams, Tour
 TOL = 1e-9
 
 
+def closes(cost: float, bound: float, rel_gap: float) -> bool:
+    """A bound this close to a plan's cost proves the plan (within `rel_gap`, and float round-off)."""
+    return cost - bound <= max(1e-9, rel_gap * abs(cost)) + 1e-9 * max(1.0, cost)
+
+
 @dataclass
 class EventResult:
     """What the solve loop produced: the best tour (None: none found), its model cost and the bound."""
@@ -210,8 +215,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
                 use_start = False  # a tour cheaper than the run's own bound: distrust the run, solve again
                 continue
             bound = max(bound, run_bound)
-            gap_ok = best_cost - bound <= max(1e-9, params.rel_gap * abs(best_cost)) + 1e-9 * max(1.0, best_cost)
-            proven = gap_ok
+            proven = closes(best_cost, bound, params.rel_gap)
             if not proven:
                 message = "stopped at the requested relative gap"
             break
@@ -234,10 +238,12 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
     return EventResult(best_tour, best_cost, bound, proven, message=message, stats=stats)
 
 
-def root_bound(model: EventModel, params: SolveParams, deadline: float | None,
-               max_rounds: int = 60) -> tuple[float, dict[str, float]]:
-    """The LP bound of the model after cut rounds (within `deadline`); -inf when no LP round finished."""
-    s = _Solver(model, params, None, mtz=False)
+def root_bound(model: EventModel, params: SolveParams, deadline: float | None, max_rounds: int = 60,
+               extra_rows: list[tuple[list[int], list[float], float, float]] | None = None,
+               enough: float = math.inf) -> tuple[float, dict[str, float]]:
+    """The LP bound of the model (with `extra_rows`) after cut rounds, within `deadline`, stopping once it
+    reaches `enough`; -inf when no LP round finished, inf when the LP is infeasible."""
+    s = _Solver(model, params, extra_rows, mtz=False)
     h = s.h
     bound = -math.inf
     rounds = 0
@@ -252,6 +258,8 @@ def root_bound(model: EventModel, params: SolveParams, deadline: float | None,
         rounds += 1
         x = np.asarray(h.getSolution().col_value)[: s.n_cols]
         bound = max(bound, float(h.getInfo().objective_function_value))
+        if bound >= enough:
+            break
         cuts: list = model.separate(x)
         if not cuts:
             cuts = model.separate_conflicts(x)
