@@ -145,6 +145,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
 
 DIRECT_SHARE = 0.4  # of the time left: the direct phase, when the passing plans' LP bound leaves them open
 PASS_SHARE = 0.3  # of the time left: the LP rounds on the plans that pass an item through a buffer
+PASS_ROUNDS = 20  # and at most this many of them (on 32 pieces 60 rounds of the full model take 1-2 minutes)
 START_SHARE = 0.3  # of the time left: the local-search start (with a node limit: START_SHARE_WORK)
 START_SHARE_WORK = 0.5
 
@@ -159,7 +160,7 @@ def _share(deadline: float | None, share: float) -> float | None:
 def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
     """Every plan passes some item through a buffer spot or none, and the two kinds are bounded apart. First the
     passing plans: the full model with "some copy visited" (LP cut rounds only; a pass costs a move more, so
-    their bound usually clears the start plan at once). Then the direct plans: the model without buffer copies
+    their bound often clears the start plan at once). Then the direct plans: the model without buffer copies
     (each item moves at most once, straight to its end), searched by HiGHS with all the time left when the
     passing plans are cleared. The answer's bound is the smaller of the two kinds' bounds; when the passing
     plans stay open, the full model is solved as a whole after the direct phase and its bound counts too.
@@ -181,9 +182,10 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
     pass_bound = math.inf  # no plan passes an item through a buffer
     if passing is not None:
         now = time.perf_counter()
-        pass_bound, _ = root_bound(full, params, deadline if by_work else _share(deadline, PASS_SHARE),
-                                   extra_rows=[passing], enough=best)
+        pass_bound, lp = root_bound(full, params, deadline if by_work else _share(deadline, PASS_SHARE),
+                                    max_rounds=PASS_ROUNDS, extra_rows=[passing], enough=best)
         stats["pass_bound"] = pass_bound
+        stats["pass_lp_rounds"] = lp["lp_rounds"]
         stats["pass_seconds"] = time.perf_counter() - now
     cleared = closes(best, pass_bound, params.rel_gap) if math.isfinite(best) else math.isinf(pass_bound)
     if k == 0 or cleared:
