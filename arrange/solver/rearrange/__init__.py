@@ -127,7 +127,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
     bound, stats = root_bound(EventModel(layout, 0) if k > 0 else model, params, deadline)
     passing = model.passing_row() if k > 0 else None
     if passing is not None:
-        bound = min(bound, root_bound(model, params, deadline, extra_rows=[passing])[0])
+        bound = min(bound, root_bound(model, params, deadline, max_rounds=PASS_ROUNDS, extra_rows=[passing])[0])
     bound = max(bound, layout.simple_bound())
     if tour is None:
         # the greedy's assignment left a cycle without a buffer: ask the model for any plan in the time left
