@@ -119,8 +119,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _
     from arrange.solver.rearrange.events import EventModel
     from arrange.solver.rearrange.mip import root_bound
 
-    budget = None if deadline is None else time.perf_counter() + 0.5 * (deadline - time.perf_counter())
-    tour = start_plan(layout, budget, params.seed)
+    tour = start_plan(layout, _share(deadline, 0.5), params.seed)
     k = buffer_uses(layout.problem, params)
     model = EventModel(layout, k)
     # the smaller of two LP bounds: the direct plans', and the plans' that pass an item through a buffer

@@ -88,6 +88,14 @@ def _dist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2))
 
 
+def _last_moves(plan: Plan) -> list[int]:
+    """The position in the plan of each moving item's last move, items in the order of their first move."""
+    last: dict[int, int] = {}
+    for k, (i, _) in enumerate(plan):
+        last[i] = k
+    return list(last.values())
+
+
 def candidates(sim: Sim, plan: Plan, limit: int = TRIES) -> tuple[np.ndarray, np.ndarray]:
     """The neighbours that the fixed-point arithmetic says are cheaper, best first, at most `limit`: their
     changes of cost, and rows (kind, a, b, c). Kinds: 0 relocate run [a, a+c) before move b; 1 reverse run
@@ -127,10 +135,7 @@ def candidates(sim: Sim, plan: Plan, limit: int = TRIES) -> tuple[np.ndarray, np
         old = dsum[np.minimum(b + 2, n + 1)] - dsum[a]  # the legs into moves a .. b+1
         delta = d[a, b] + d[a + 1, np.minimum(b + 1, n)] + rsum[b] - rsum[a] - old
         keep(np.where(b > a, delta, np.inf), 1, a, b)
-    last: dict[int, int] = {}
-    for k, (i, _) in enumerate(plan):
-        last[i] = k
-    fin = np.array(sorted(last.values()), dtype=np.int64)
+    fin = np.array(sorted(_last_moves(plan)), dtype=np.int64)
     items = np.array([plan[k][0] for k in fin], dtype=np.int64)
     spots = np.array([plan[k][1] for k in fin], dtype=np.int64)
     pick, nxt = head[fin], head[fin + 1]
@@ -212,10 +217,7 @@ def _perturb(sim: Sim, plan: Plan, rng: np.random.Generator) -> Plan | None:
             c = min(n, b + 1 + int(rng.integers(0, 6)))
             cand = plan[:a] + plan[b:c] + plan[a:b] + plan[c:]
         else:
-            last: dict[int, int] = {}
-            for k, (i, _) in enumerate(plan):
-                last[i] = k
-            ks = list(last.values())
+            ks = _last_moves(plan)
             ka = ks[int(rng.integers(0, len(ks)))]
             ia, qa = plan[ka]
             mates = [k for k in ks if k != ka and sim.may_end[ia, plan[k][1]] and sim.may_end[plan[k][0], qa]]
