@@ -315,6 +315,42 @@ def test_mip_starts_from_the_best_direct_plan():
     assert sol.bound <= sol.cost + 1e-9
 
 
+def test_arcs_fixed_for_good_leave_the_highs_model_and_cuts_still_land():
+    """Arcs fixed at 0 by reduced costs are deleted from HiGHS with their position rows; a cut added after that
+    keeps its coefficients on the arcs left, and the solution maps back with the dropped arcs at 0."""
+    import numpy as np
+
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver.rearrange.events import CutRow, EventModel
+    from arrange.solver.rearrange.layout import Layout
+    from arrange.solver.rearrange.mip import _Solver
+
+    fin = final_placement(path("rearrange", "games", "legal_1750.pgn"))
+    model = EventModel(Layout(rearrangement_problem(fin, START_PLACEMENT, 0.1, "legal_reset").problem), 0)
+    s = _Solver(model, SolveParams(method="mip"), mtz=True)
+    cols, rows = s.h.getNumCol(), s.h.getNumRow()
+    drop = np.arange(0, model.n_arcs, 3)
+    s.drop_arcs(drop)
+    assert s.h.getNumCol() == cols - len(drop) and s.h.getNumRow() == rows - len(drop)
+    side = np.zeros(model.n_nodes, dtype=bool)
+    side[model.F] = True
+    cut = CutRow(side, (int(model.F[0]),), 0.0)
+    s.add_cuts([cut])
+    idx, val, _, _ = model.cut_coefficients(cut)
+    want = {int(s.pos[c]): v for c, v in zip(idx, val, strict=True) if s.pos[c] >= 0}
+    lp = s.h.getLp()
+    a = lp.a_matrix_  # column-wise
+    got = {}
+    for c in range(s.h.getNumCol()):
+        for k in range(a.start_[c], a.start_[c + 1]):
+            if a.index_[k] == s.h.getNumRow() - 1:
+                got[c] = a.value_[k]
+    assert got == want and len(got) < len(idx)
+    s.h.run()
+    x = s.values()
+    assert x.shape == (model.n_arcs + model.n_vis,) and np.all(x[drop] == 0.0)
+
+
 def test_plans_through_a_buffer_are_bounded_apart():
     """On a 32-piece set-up a pass through a buffer costs a move more: the LP bound of the plans with a pass
     clears the start plan, so the search spends its time on the direct plans and the answer's bound is theirs."""

@@ -1,5 +1,6 @@
 """Exact solve of the event-routing model (`events.EventModel`) with HiGHS: LP cut rounds, reduced-cost fixing
-against the incumbent, then MIP solves; cuts violated by an integer answer are added and the MIP solved again.
+against the incumbent (the fixed arcs leave the HiGHS model), then MIP solves; cuts violated by an integer
+answer are added and the MIP solved again.
 
 highspy has no working lazy-constraint callback, so order and subtour cuts are found on each answer by max
 flow and the model is solved again, restarting from the best tour known. Every tour's cost is recomputed
@@ -56,6 +57,7 @@ class _Solver:
         self.h = h
         self.n_cols = na + nv
         self.cuts = 0
+        self.pos: np.ndarray | None = None  # after `drop_arcs`: each column's index in h, -1 when dropped
         idx, val, rlo, rhi = model.rows
         self._add(idx, val, rlo, rhi)
         if extra_rows:
@@ -70,18 +72,56 @@ class _Solver:
             h.addCols(nn, np.zeros(nn), ulo, uhi, 0, np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.int32),
                       np.zeros(0))
             oi, ov, olo, ohi = model.order_rows(self.n_cols)
+            self.mtz_rows = h.getNumRow()  # the first of the arcs' position rows, one per arc in arc order
             self._add(oi, ov, olo, ohi)
 
     def _add(self, idx: list[list[int]], val: list[list[float]], lo: np.ndarray, hi: np.ndarray) -> None:
         if not idx:
             return
-        starts = np.cumsum([0] + [len(r) for r in idx[:-1]]).astype(np.int32)
-        flat_i = np.asarray([c for r in idx for c in r], dtype=np.int32)
+        flat_i = np.asarray([c for r in idx for c in r], dtype=np.int64)
         flat_v = np.asarray([v for r in val for v in r], dtype=float)
+        lengths = np.asarray([len(r) for r in idx], dtype=np.int64)
+        if self.pos is not None:  # dropped arcs are fixed at 0: leave them out of the row
+            flat_i = self.pos[flat_i]
+            keep = flat_i >= 0
+            row_of = np.repeat(np.arange(len(idx)), lengths)
+            lengths = np.bincount(row_of[keep], minlength=len(idx))
+            flat_i, flat_v = flat_i[keep], flat_v[keep]
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int32)
+        flat_i = flat_i.astype(np.int32)
         inf = highspy.kHighsInf
         lo = np.where(np.isfinite(lo), lo, -inf)
         hi = np.where(np.isfinite(hi), hi, inf)
         self.h.addRows(len(idx), lo, hi, len(flat_i), starts, flat_i, flat_v)
+
+    def drop_arcs(self, arcs: np.ndarray) -> None:
+        """Delete these arc columns (fixed at 0 for good) and their position rows from h, once, before any cut
+        is added after it: smaller rows, faster node LPs."""
+        assert self.pos is None, "drop_arcs runs once"
+        arcs = np.unique(arcs)
+        if not len(arcs):
+            return
+        self.h.deleteCols(len(arcs), arcs.astype(np.int32))
+        if self.mtz:  # an arc's position row holds nothing once the arc is gone
+            rows = (self.mtz_rows + arcs).astype(np.int32)
+            self.h.deleteRows(len(rows), rows)
+        alive = np.ones(self.h.getNumCol() + len(arcs), dtype=bool)
+        alive[arcs] = False
+        self.pos = np.where(alive, np.cumsum(alive) - 1, -1)
+
+    def values(self) -> np.ndarray:
+        """The current solution over the model's columns (arcs, visits; dropped arcs 0)."""
+        got = np.asarray(self.h.getSolution().col_value)
+        if self.pos is None:
+            return got[: self.n_cols]
+        out = np.zeros(self.n_cols)
+        ix = self.pos[: self.n_cols]
+        out[ix >= 0] = got[ix[ix >= 0]]
+        return out
+
+    def columns(self, full: np.ndarray) -> np.ndarray:
+        """A vector over every column ever added (model columns, then positions) as h holds them now."""
+        return full if self.pos is None else full[self.pos >= 0]
 
     def add_cuts(self, cuts: list) -> None:
         rows = [self.model.cut_coefficients(c) for c in cuts]
@@ -137,7 +177,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         if st != MS.kOptimal:
             break
         stats["lp_rounds"] += 1
-        x_lp = np.asarray(h.getSolution().col_value)[: s.n_cols]
+        x_lp = s.values()
         lp_value = float(h.getInfo().objective_function_value)
         bound = max(bound, lp_value)
         cuts: list = model.separate(x_lp) or model.separate_conflicts(x_lp)
@@ -151,11 +191,10 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         off = np.flatnonzero(rc > (best_cost - lp_value) + 1e-7 * max(1.0, abs(best_cost)))
         off = off[best_x[off] < 0.5]
         if len(off):
-            h.changeColsBounds(len(off), off.astype(np.int32), np.zeros(len(off)), np.zeros(len(off)))
+            s.drop_arcs(off)
         stats["fixed_arcs"] = float(len(off))
-    n_cols = s.n_cols
-    h.changeColsIntegrality(n_cols, np.arange(n_cols, dtype=np.int32),
-                            np.full(n_cols, highspy.HighsVarType.kInteger))
+    n_int = s.n_cols if s.pos is None else int((s.pos[: s.n_cols] >= 0).sum())
+    h.changeColsIntegrality(n_int, np.arange(n_int, dtype=np.int32), np.full(n_int, highspy.HighsVarType.kInteger))
     message = ""
     proven = False
     use_start = True
@@ -178,7 +217,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
                 if path is not None:
                     u[np.asarray(path)] = np.arange(len(path), dtype=float)
                 full = np.concatenate([best_x, u])
-            sol.col_value = full.tolist()
+            sol.col_value = s.columns(full).tolist()
             sol.value_valid = True
             h.setSolution(sol)
         h.run()
@@ -196,7 +235,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         run_bound = float(info.mip_dual_bound) if math.isfinite(info.mip_dual_bound) else -math.inf
         x: np.ndarray | None = None
         if info.primal_solution_status == 2:
-            x = np.round(np.asarray(h.getSolution().col_value)[: s.n_cols])
+            x = np.round(s.values())
             found: list = model.separate(x) or model.separate_conflicts(x)
             if found:
                 s.add_cuts(found)
