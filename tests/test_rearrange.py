@@ -351,6 +351,57 @@ def test_arcs_fixed_for_good_leave_the_highs_model_and_cuts_still_land():
     assert x.shape == (model.n_arcs + model.n_vis,) and np.all(x[drop] == 0.0)
 
 
+def test_two_path_cuts_hold_for_every_plan_and_lift_the_root_bound():
+    """Every plan's column vector meets every two-path cut found on an LP answer (the cuts are valid: checked on
+    brute-force optima of random tiny problems, each against cuts from its own root LP); on a 32-piece reset
+    whose order cuts leave the root 3 % below the plan, the two-path cuts close the gap (4.895 -> 5.058)."""
+    import numpy as np
+
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver.rearrange.events import EventModel
+    from arrange.solver.rearrange.flowcuts import separate_flows
+    from arrange.solver.rearrange.layout import Layout
+    from arrange.solver.rearrange.mip import _Solver
+
+    def root(model: EventModel, flows: bool) -> tuple[float, list]:
+        s = _Solver(model, SolveParams(method="mip"))
+        found: list = []
+        for _ in range(200):
+            s.h.run()
+            x = s.values()
+            cuts = model.separate(x) or model.separate_conflicts(x)
+            if not cuts and flows:
+                cuts = separate_flows(model, x)
+                found += cuts
+            if not cuts:
+                return s.h.getInfo().objective_function_value, found
+            s.add_cuts(cuts)
+        raise AssertionError("no end of cut rounds")
+
+    checked = 0
+    for p in random_problems(7, 150):
+        b = solve(p, SolveParams(method="bruteforce"))
+        if b.status != "optimal" or not b.tour:
+            continue
+        model = EventModel(Layout(p), 1)
+        x = model.tour_to_x(b.tour)
+        if x is None:
+            continue
+        for cut in root(model, True)[1]:
+            idx, val, lo, _ = model.cut_coefficients(cut)
+            assert float(np.dot(x[idx], val)) >= lo - 1e-9, p.name
+            checked += 1
+    assert checked >= 20
+    fin = final_placement(path("rearrange", "games", "reti_tartakower_1910.pgn"))
+    p = rearrangement_problem(fin, START_PLACEMENT, 0.1, "reti_reset").problem
+    model = EventModel(Layout(p), 0)
+    plain, _ = root(model, False)
+    lifted, cuts = root(model, True)
+    assert plain < 4.90 and cuts and lifted == pytest.approx(5.0580, abs=1e-3)
+    plan = solve(p, SolveParams(method="heuristic"))  # a direct plan at the lifted bound: it is optimal among them
+    assert plan.cost == pytest.approx(lifted, abs=1e-6) and plan.stats.counts.get("buffer_moves", 0) == 0
+
+
 def test_plans_through_a_buffer_are_bounded_apart():
     """On a 32-piece set-up a pass through a buffer costs a move more: the LP bound of the plans with a pass
     clears the start plan, so the search spends its time on the direct plans and the answer's bound is theirs."""

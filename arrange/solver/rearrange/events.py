@@ -26,7 +26,8 @@ the model complete; the strength comes from cuts separated on the LP: subtour cu
 for u in S, O not in S; order cuts `x(in(S)) >= vis(Y)` for every S holding O and Y but neither X nor Z
 (the path leaves S before X and must come back for Y), `x(in(S)) >= vis(X) + vis(Y) - 1` when Y may be
 visited without X (both by max flow); conflict rows `x(A) <= |A| - 1` for arc sets A that close a cycle
-of "before" with the pairs (by shortest paths).
+of "before" with the pairs (by shortest paths); two-path cuts (`flowcuts`) when X must come before Y: the
+arcs hold a path O -> X and, disjoint from it, a path X -> Y.
 
 The model holds every plan in which each item moves at most twice (to its end spot, or first to a spot
 it passes through) and each placeholder holds at most K_q items in passing.
@@ -59,6 +60,15 @@ class ConflictRow:
     """x(arcs) <= len(arcs) - 1: these arcs together with precedence pairs close a cycle of "before"."""
 
     arcs: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class FlowCut:
+    """sum(coefs * x[arcs]) - vis(node) >= 0: a two-path cut (`flowcuts`)."""
+
+    arcs: tuple[int, ...]
+    coefs: tuple[float, ...]
+    vis_node: int
 
 
 class EventModel:
@@ -302,10 +312,13 @@ class EventModel:
         cols = [self.n_arcs + int(self.vis_of[u]) for u in self.BIN.tolist()]
         return cols, [1.0] * len(cols), 1.0, np.inf
 
-    def cut_coefficients(self, cut: CutRow | ConflictRow) -> tuple[list[int], list[float], float, float]:
+    def cut_coefficients(self, cut: CutRow | ConflictRow | FlowCut) -> tuple[list[int], list[float], float, float]:
         """Column indices, values and the bounds (lower, upper) of a cut row."""
         if isinstance(cut, ConflictRow):
             return list(cut.arcs), [1.0] * len(cut.arcs), -np.inf, len(cut.arcs) - 1.0
+        if isinstance(cut, FlowCut):
+            return (list(cut.arcs) + [self.n_arcs + int(self.vis_of[cut.vis_node])], list(cut.coefs) + [-1.0],
+                    0.0, np.inf)
         arcs = np.flatnonzero(cut.side[self.head] & ~cut.side[self.tail])
         idx = arcs.tolist()
         val = [1.0] * len(idx)

@@ -19,6 +19,7 @@ import numpy as np
 from arrange.solver.check import check
 from arrange.solver.highs import MS, interrupt_at, new_highs, time_left
 from arrange.solver.rearrange.events import EventModel
+from arrange.solver.rearrange.flowcuts import separate_flows
 from arrange.solver.types import SolveParams, Tour
 
 TOL = 1e-9
@@ -180,7 +181,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         x_lp = s.values()
         lp_value = float(h.getInfo().objective_function_value)
         bound = max(bound, lp_value)
-        cuts: list = model.separate(x_lp) or model.separate_conflicts(x_lp)
+        cuts: list = model.separate(x_lp) or model.separate_conflicts(x_lp) or separate_flows(model, x_lp)
         if not cuts:
             break
         s.add_cuts(cuts)
@@ -299,9 +300,7 @@ def root_bound(model: EventModel, params: SolveParams, deadline: float | None, m
         bound = max(bound, float(h.getInfo().objective_function_value))
         if bound >= enough:
             break
-        cuts: list = model.separate(x)
-        if not cuts:
-            cuts = model.separate_conflicts(x)
+        cuts: list = model.separate(x) or model.separate_conflicts(x) or separate_flows(model, x)
         if not cuts:
             break
         s.add_cuts(cuts)
