@@ -7,8 +7,14 @@ equivalent (m/s), a / b the fixed time as metres of travel -- the `pick_cost` of
 (`arrange.scenes.rig.PICK_COST`). Then, per run, the tour predicts the arm's time as
 (legs + moves * pick_cost) * b, compared with the moves' measured simulated time.
 
+On a board (chess from a position: pieces move a few squares, or between the board and the storage area) a move
+takes longer than that fit says, the arm accelerating and braking within short legs; `--board K` fits the same
+model over K games' reset and set-up runs (seed 0), `arrange.scenes.rig.BOARD_PICK_COST`, written to
+pick_cost_board.md.
+
     .venv/bin/python benchmarks/pick_cost.py                 # 3 chess, 3 pack, 2 conveyor runs; writes pick_cost.md
     .venv/bin/python benchmarks/pick_cost.py --runs 1 --no-write
+    .venv/bin/python benchmarks/pick_cost.py --board 3       # 3 games from a position; writes pick_cost_board.md
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import argparse
 import math
 import platform
 import statistics
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +33,7 @@ import numpy as np
 from arrange.pipeline import run_demo
 from arrange.problem import write_text_atomic
 from arrange.runs import DemoConfig, DemoResult
-from arrange.scenes.rig import PICK_COST
+from arrange.scenes.rig import BOARD_PICK_COST, PICK_COST
 
 HERE = Path(__file__).resolve().parent
 
@@ -76,15 +83,24 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3, help="seeds per demo (chess, pack; conveyor gets one fewer)")
     ap.add_argument("--no-write", action="store_true", help="print only, do not write pick_cost.md")
+    ap.add_argument("--board", type=int, default=0, metavar="K",
+                    help="instead: fit over K games' chess reset and set-up runs from a position (seed 0)")
     args = ap.parse_args()
-    configs = [DemoConfig(demo="chess", seed=s) for s in range(args.runs)]
-    configs += [DemoConfig(demo="pack", seed=s) for s in range(args.runs)]
-    configs += [DemoConfig(demo="conveyor", seed=s) for s in range(max(1, args.runs - 1))]
+    named: list[tuple[str, DemoConfig]] = []
+    if args.board:
+        sys.path.insert(0, str(HERE))
+        from rearrange_demos import jobs
+
+        for name, demo, seed, kw in jobs(1, 0, args.board):
+            named.append((name.replace(" ", "-"), DemoConfig(demo=demo, seed=seed, **kw)))  # type: ignore[arg-type]
+    else:
+        named += [(f"chess-{s}", DemoConfig(demo="chess", seed=s)) for s in range(args.runs)]
+        named += [(f"pack-{s}", DemoConfig(demo="pack", seed=s)) for s in range(args.runs)]
+        named += [(f"conveyor-{s}", DemoConfig(demo="conveyor", seed=s)) for s in range(max(1, args.runs - 1))]
     runs: list[tuple[str, DemoResult]] = []
     t0 = time.perf_counter()
-    for cfg in configs:
+    for name, cfg in named:
         r = run_demo(cfg)
-        name = f"{cfg.demo}-{cfg.seed}"
         runs.append((name, r))
         print(f"{name}: correct {r.correct}, {len(r.moves)} moves", flush=True)
     wall = time.perf_counter() - t0
@@ -104,17 +120,20 @@ def main() -> None:
     corr = float(np.corrcoef(pred, meas)[0, 1]) if len(per_run) > 1 else math.nan
     rel = [abs(p - m) / m for _, _, _, p, m in per_run]
     resid = [m.seconds - (a + b * m.legs) for m in times]
+    what = "chess runs from a position (the pieces on the board, the rest in storage)" if args.board else "demo runs"
+    constant = f"`arrange.scenes.rig.BOARD_PICK_COST` is {BOARD_PICK_COST}" if args.board else \
+        f"`arrange.scenes.rig.PICK_COST` is {PICK_COST}"
     lines = [
-        "# pick_cost: the arm's fixed time per move, as metres of travel",
+        "# pick_cost: the arm's fixed time per move, as metres of travel" + (" (on a board)" if args.board else ""),
         "",
-        f"Fit over {len(times)} placed moves of {len(runs)} demo runs (main rounds): simulated time per move "
+        f"Fit over {len(times)} placed moves of {len(runs)} {what} (main rounds): simulated time per move "
         f"t = a + b d, d = travel of its two legs.",
         "",
         "| a (s per move) | b (s per m) | speed 1/b (m/s) | pick_cost a/b (m) | R^2 | residual sd (s) |",
         "|---:|---:|---:|---:|---:|---:|",
         f"| {a:.3f} | {b:.3f} | {speed:.3f} | {pick_cost:.3f} | {r2:.3f} | {statistics.pstdev(resid):.3f} |",
         "",
-        f"`arrange.scenes.rig.PICK_COST` is {PICK_COST} m (this fit rounded).",
+        f"{constant} m (this fit rounded).",
         "",
         "## The tour's cost predicts the arm's time",
         "",
@@ -128,11 +147,12 @@ def main() -> None:
               f"{100 * statistics.mean(rel):.1f} %, max {100 * max(rel):.1f} %.", "",
               f"Machine: {platform.machine()}, Python {platform.python_version()}; wall {wall:.0f} s for the runs. "
               "Simulated time does not depend on the machine's load.", "",
-              "Reproduce: `.venv/bin/python benchmarks/pick_cost.py`.", ""]
+              "Reproduce: `.venv/bin/python benchmarks/pick_cost.py" + (f" --board {args.board}" if args.board else "")
+              + "`.", ""]
     text = "\n".join(lines)
     print(text)
     if not args.no_write:
-        write_text_atomic(HERE / "pick_cost.md", text)
+        write_text_atomic(HERE / ("pick_cost_board.md" if args.board else "pick_cost.md"), text)
 
 
 if __name__ == "__main__":

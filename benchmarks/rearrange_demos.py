@@ -32,9 +32,8 @@ sys.path.insert(0, str(REPO))
 from arrange import datasets  # noqa: E402
 from arrange.problem import write_text_atomic  # noqa: E402
 from arrange.scenes.chess import START_FEN, position_of_pgn  # noqa: E402
-from arrange.scenes.rig import PICK_COST  # noqa: E402
+from arrange.scenes.rig import BOARD_PICK_COST, BOARD_SECONDS_PER_M, PICK_COST, SECONDS_PER_M  # noqa: E402
 
-SECONDS_PER_M = 1.387  # the arm's time per metre of travel, fitted by benchmarks/pick_cost.py
 TARGET_WALL = 90.0  # s, the most a 32-piece run may take
 
 
@@ -82,7 +81,8 @@ def _one(job: tuple[str, str, int, dict[str, object]]) -> Run:
     v = r.verdict
     return Run(name, demo, seed, r.correct, bool(v and v.perceived.correct), bool(v and v.ground_truth.correct),
                wall, len(r.moves), placed, buffers, cost, ct.greedy_cost if ct is not None else math.nan,
-               ct.status if ct is not None else "-", r.timings.get("solve", 0.0), sim, cost * SECONDS_PER_M,
+               ct.status if ct is not None else "-", r.timings.get("solve", 0.0), sim,
+               cost * (BOARD_SECONDS_PER_M if demo == "chess" else SECONDS_PER_M),
                r.error)
 
 
@@ -109,7 +109,8 @@ def table(runs: list[Run], wall: float, workers: int) -> str:
              f"Chess: {len({r.name.split()[0] for r in chess})} games (data/rearrange/games), reset to the start and "
              "set up from the start, each with seeds "
              f"{sorted({r.seed for r in chess})}; pack: `--resort 3`, seeds {sorted({r.seed for r in pack})}. "
-             f"pick_cost {PICK_COST} m (benchmarks/pick_cost.md), solver `mip` with the demos' 20 s limit per solve. "
+             f"pick_cost {BOARD_PICK_COST} m on the board (benchmarks/pick_cost_board.md), {PICK_COST} m in the tray "
+             "(benchmarks/pick_cost.md), solver `mip` with the demos' 20 s limit per solve. "
              f"{workers} runs at a time on 2 shared cores, so wall times include waiting for the other run.", ""]
     for label, group in (("chess reset", [r for r in chess if r.name.endswith("reset")]),
                          ("chess set-up", [r for r in chess if r.name.endswith("set-up")]), ("pack resort 3", pack)):
@@ -141,8 +142,9 @@ def table(runs: list[Run], wall: float, workers: int) -> str:
                   f"Over the {len(pred)} runs where every move was placed: correlation of predicted and simulated arm "
                   f"time {float(np.corrcoef(pred, meas)[0, 1]):.3f}, mean absolute error "
                   f"{100 * float(err.mean()):.1f} %, "
-                  f"max {100 * float(err.max()):.1f} % (predicted = tour cost x {SECONDS_PER_M} s/m; the cost holds "
-                  f"{PICK_COST} m per move)."]
+                  f"max {100 * float(err.max()):.1f} % (predicted = tour cost x {BOARD_SECONDS_PER_M} s/m on the "
+                  f"board, x {SECONDS_PER_M} s/m in the tray; the cost holds {BOARD_PICK_COST} m, {PICK_COST} m per "
+                  "move)."]
     lines += ["", f"Machine: {platform.machine()}, Python {platform.python_version()}; the whole benchmark "
               f"{wall:.0f} s.",
               "", "Reproduce: `.venv/bin/python benchmarks/rearrange_demos.py` (or `benchmarks/rearrange.py --part "

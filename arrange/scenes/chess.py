@@ -22,7 +22,7 @@ from arrange.scenes import kinds as K
 from arrange.scenes.board import BOARD, BoardGeometry
 from arrange.scenes.common import check_range, in_slot, scatter, seed_label, slot_of
 from arrange.scenes.problems import PerceivedProblem, problem_from_pieces, rearrangement_from_pieces
-from arrange.scenes.rig import MIN_REACH, PICK_COST
+from arrange.scenes.rig import BOARD_PICK_COST, MIN_REACH, PICK_COST
 from arrange.scenes.spec import Fixture, ObjectPose, SceneObject, SceneSpec, Slot
 from arrange.scenes.task import Reading, Selector, Stage
 
@@ -495,7 +495,9 @@ class ChessRearrangeTask(ChessTask):
         return None
 
     def plan_problem(self, pieces: Pieces, spec: SceneSpec, stage: Stage) -> PerceivedProblem:
-        return rearrangement_from_pieces(spec, pieces, pick_cost=PICK_COST, region=stage.region)
+        # from a position the moves are the board's short ones, timed by their own fit (scenes.rig)
+        pick_cost = BOARD_PICK_COST if "from" in spec.extras else PICK_COST
+        return rearrangement_from_pieces(spec, pieces, pick_cost=pick_cost, region=stage.region)
 
     def read(self, pieces: Pieces) -> Reading:
         base = super().read(pieces)
