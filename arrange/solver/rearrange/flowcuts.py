@@ -16,13 +16,14 @@ from __future__ import annotations
 import highspy
 import numpy as np
 
-from arrange.solver.rearrange.events import IMPLIED, EventModel, FlowCut
+from arrange.solver.rearrange.events import FINAL, IMPLIED, PICK, EventModel, FlowCut
 
 INF = highspy.kHighsInf
 
 
 def separate_flows(model: EventModel, x: np.ndarray, tol: float = 1e-6, max_cuts: int = 50) -> list[FlowCut]:
-    """Violated two-path cuts of the column vector x (arcs then visits), for the pairs whose Y is visited."""
+    """Violated two-path cuts of the column vector x (arcs then visits), for the pairs "P_j before the final
+    arrival at j's start spot" whose arrival is visited."""
     na = model.n_arcs
     xa = x[:na]
     vis = x[na:]
@@ -31,7 +32,8 @@ def separate_flows(model: EventModel, x: np.ndarray, tol: float = 1e-6, max_cuts
         return []
     found: list[tuple[float, FlowCut]] = []
     for a, b, mode in model.pairs.tolist():
-        if mode != IMPLIED:
+        # a piece leaves its square before another arrives there for good (not the buffer copies' own order)
+        if mode != IMPLIED or model.kind[a] != PICK or model.kind[b] != FINAL:
             continue
         need = float(vis[model.vis_of[b]])
         if need <= 1e-3:
