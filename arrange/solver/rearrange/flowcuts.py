@@ -16,6 +16,7 @@ from __future__ import annotations
 import highspy
 import numpy as np
 
+from arrange.solver.highs import new_highs
 from arrange.solver.rearrange.events import FINAL, IMPLIED, PICK, EventModel, FlowCut
 
 INF = highspy.kHighsInf
@@ -54,9 +55,7 @@ def _two_flow_dual(model: EventModel, arcs: np.ndarray, cap: np.ndarray, x_node:
     w_a >= q_v - q_u on every arc a = (u, v) of `arcs`: the largest two-path flow within `cap`, and p, q."""
     nn = model.n_nodes
     k = len(arcs)
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("presolve", "off")
+    h = new_highs()  # quiet, presolve off, one thread
     lo = np.zeros(2 * nn + k)
     hi = np.concatenate([np.ones(2 * nn), np.full(k, INF)])
     hi[model.O] = 0.0
