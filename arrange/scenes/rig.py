@@ -55,8 +55,8 @@ MIN_REACH = 0.28
 PICK_COST = 1.2
 SECONDS_PER_M = 1.387  # and the time per metre of that fit
 
-# On a board (chess from a position) moves are short and take longer than that fit says (2.27 s each, nearly
-# whatever the legs):
-# fitted by benchmarks/pick_cost.py --board over chess reset and set-up runs (pick_cost_board.md).
+# On a board (chess from a position) moves are short and take longer than that fit says, 2.27 s each nearly
+# whatever the legs (fitted by benchmarks/pick_cost.py --board over chess reset and set-up runs,
+# pick_cost_board.md).
 BOARD_PICK_COST = 2.0  # 2.27 s per move at 0.90 m/s
 BOARD_SECONDS_PER_M = 1.115

@@ -13,13 +13,10 @@ instances (reti_tartakower_1910_reset: 4.895 -> 5.058).
 
 from __future__ import annotations
 
-import highspy
 import numpy as np
 
-from arrange.solver.highs import new_highs
+from arrange.solver.highs import INF, MS, new_highs
 from arrange.solver.rearrange.events import FINAL, IMPLIED, PICK, EventModel, FlowCut
-
-INF = highspy.kHighsInf
 
 
 def separate_flows(model: EventModel, x: np.ndarray, tol: float = 1e-6, max_cuts: int = 50) -> list[FlowCut]:
@@ -73,7 +70,7 @@ def _two_flow_dual(model: EventModel, arcs: np.ndarray, cap: np.ndarray, x_node:
     h.addRows(2 * k, np.zeros(2 * k), np.full(2 * k, INF), len(idx), starts, idx, val)
     h.addRow(1.0, 1.0, 2, np.array([x_node, nn + y_node], dtype=np.int32), np.array([1.0, 1.0]))
     h.run()
-    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+    if h.getModelStatus() != MS.kOptimal:
         return np.inf, np.zeros(nn), np.zeros(nn)
     col = np.asarray(h.getSolution().col_value)
     return float(h.getInfo().objective_function_value), col[:nn], col[nn:2 * nn]

@@ -96,8 +96,8 @@ class _Solver:
         self.h.addRows(len(idx), lo, hi, len(flat_i), starts, flat_i, flat_v)
 
     def drop_arcs(self, arcs: np.ndarray) -> None:
-        """Delete these arc columns (fixed at 0 for good) and their position rows from h, once, before any cut
-        is added after it: smaller rows, faster node LPs."""
+        """Delete these arc columns (fixed at 0 for good) and their position rows from h: smaller rows, faster
+        node LPs. Once per instance; rows added later leave the deleted arcs out."""
         assert self.pos is None, "drop_arcs runs once"
         arcs = np.unique(arcs)
         if not len(arcs):
@@ -120,6 +120,10 @@ class _Solver:
         out[ix >= 0] = got[ix[ix >= 0]]
         return out
 
+    def model_cols_kept(self) -> int:
+        """How many of the model's columns (arcs, visits) h still holds."""
+        return self.n_cols if self.pos is None else int((self.pos[: self.n_cols] >= 0).sum())
+
     def columns(self, full: np.ndarray) -> np.ndarray:
         """A vector over every column ever added (model columns, then positions) as h holds them now."""
         return full if self.pos is None else full[self.pos >= 0]
@@ -129,6 +133,11 @@ class _Solver:
         self._add([r[0] for r in rows], [r[1] for r in rows], np.array([r[2] for r in rows]),
                   np.array([r[3] for r in rows]))
         self.cuts += len(rows)
+
+
+def _lp_cuts(model: EventModel, x: np.ndarray) -> list:
+    """The next round's cuts on an LP answer: subtour and order cuts, else conflict rows, else two-path cuts."""
+    return model.separate(x) or model.separate_conflicts(x) or separate_flows(model, x)
 
 
 def solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
@@ -181,7 +190,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         x_lp = s.values()
         lp_value = float(h.getInfo().objective_function_value)
         bound = max(bound, lp_value)
-        cuts: list = model.separate(x_lp) or model.separate_conflicts(x_lp) or separate_flows(model, x_lp)
+        cuts = _lp_cuts(model, x_lp)
         if not cuts:
             break
         s.add_cuts(cuts)
@@ -194,7 +203,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         if len(off):
             s.drop_arcs(off)
         stats["fixed_arcs"] = float(len(off))
-    n_int = s.n_cols if s.pos is None else int((s.pos[: s.n_cols] >= 0).sum())
+    n_int = s.model_cols_kept()  # the arcs left and the visits, the first columns of h
     h.changeColsIntegrality(n_int, np.arange(n_int, dtype=np.int32), np.full(n_int, highspy.HighsVarType.kInteger))
     message = ""
     proven = False
@@ -300,7 +309,7 @@ def root_bound(model: EventModel, params: SolveParams, deadline: float | None, m
         bound = max(bound, float(h.getInfo().objective_function_value))
         if bound >= enough:
             break
-        cuts: list = model.separate(x) or model.separate_conflicts(x) or separate_flows(model, x)
+        cuts = _lp_cuts(model, x)
         if not cuts:
             break
         s.add_cuts(cuts)
