@@ -61,7 +61,7 @@ _gap = _checked(float, lambda v: 0 <= v < 1, "a relative gap 0 <= gap < 1 (e.g. 
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from arrange.solver.params import METHODS
+    from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT, METHODS
 
     parser = _Parser(prog="arrange", description="Tabletop-arm arrangement with an exact assignment-routing solver.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -111,8 +111,12 @@ def build_parser() -> argparse.ArgumentParser:
         d.add_argument("--video", action="store_true", help="write run.mp4 (frames every K steps, or every 48)")
         d.add_argument("--method", choices=("mip", "greedy", "shaking"), default="mip",
                        help="tour solver (default mip: exact)")
-        d.add_argument("--time-limit", type=_positive_float, default=20.0, metavar="S",
-                       help="solver time limit per solve (default 20 s)")
+        d.add_argument("--time-limit", type=_positive_float, default=DEMO_TIME_LIMIT, metavar="S",
+                       help=f"solver time limit per solve (default {DEMO_TIME_LIMIT:g} s): a cap; the node limit "
+                            "should end the search first")
+        d.add_argument("--node-limit", type=_positive_int, default=DEMO_NODE_LIMIT, metavar="N",
+                       help=f"with --method mip: branch-and-bound nodes per solve phase (default {DEMO_NODE_LIMIT}); "
+                            "a limit of work, so that the seed decides the plan, not the machine's speed")
         d.add_argument("--repair-rounds", type=_nonneg_int, default=2, metavar="R",
                        help="closed loop: extra rounds when the final reading is wrong (default 2)")
         d.add_argument("--noise", action="store_true", help="camera noise on (depth, pose, lighting)")
@@ -211,7 +215,8 @@ def _demo_config(args: argparse.Namespace) -> DemoConfig:
     from arrange.runs import DemoConfig
 
     kw: dict[str, object] = {"demo": args.command, "seed": args.seed, "method": args.method,
-                             "time_limit": args.time_limit, "repair_rounds": args.repair_rounds,
+                             "time_limit": args.time_limit, "node_limit": args.node_limit,
+                             "repair_rounds": args.repair_rounds,
                              "noise": args.noise, "frames": args.frames, "faults": args.faults}
     if args.command == "chess":
         if args.target is not None:
@@ -359,7 +364,7 @@ def _state_word(ok: bool) -> str:
 
 def summary(result: object, folder: Path, wall: float) -> str:
     """The one-screen summary of a demo run."""
-    from arrange.record import combined
+    from arrange.record import combined, stop_reason
     from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult
     from arrange.scenes import task_of
 
@@ -371,8 +376,11 @@ def summary(result: object, folder: Path, wall: float) -> str:
     lines.append(f"  pieces found     {result.pieces_found} (the target needs {need})")
     if ct is not None:
         rel = 100.0 * (ct.cost - ct.greedy_cost) / ct.greedy_cost if ct.greedy_cost > 0 else 0.0
+        why = stop_reason(result)
         lines.append(f"  tour length      {ct.cost:.3f} m ({c.method}, {ct.status}); greedy {ct.greedy_cost:.3f} m "
                      f"({rel:+.1f} %)")
+        if why:
+            lines.append(f"  stopped by       {why}")
         lines.append(f"  solve time       {result.timings.get('solve', 0.0):.1f} s")
     placed = sum(m.outcome == "placed" for m in result.moves)
     stood = sum(m.outcome == STOOD_UP for m in result.moves)

@@ -356,7 +356,7 @@ class _Run:
     def solve_round(self, rnd: int, section: int, pp: PerceivedProblem, n_pieces: int,
                     plan_spec: SceneSpec) -> RoundRecord:
         prob = pp.problem
-        params = SolveParams(method=self.cfg.method, time_limit=self.cfg.time_limit, seed=self.solver_seed)
+        params = self.cfg.solve_params(self.solver_seed)
         control = SolveControl(stop_when=lambda: bool(self.stop_asked()))  # a signal stops a long solve too
         sol = self.clock.run("solve", solve, prob, params, control)
         if not sol.tour or sol.status not in ("optimal", "feasible"):

@@ -187,6 +187,17 @@ def combined(result: DemoResult) -> CombinedTour | None:
                         check(prob, tuple(tour)).feasible)
 
 
+def stop_reason(result: DemoResult) -> str:
+    """Why the plan is not proven optimal ("" when it is): the first such round's message and gap, e.g.
+    "node limit reached, gap 0.19 %" (a plan stopped by the node limit repeats; one stopped by the clock may not)."""
+    for r in result.main_rounds:
+        sol = r.solution
+        if sol.status != "optimal":
+            gap = f", gap {100.0 * sol.gap:.2f} %" if math.isfinite(sol.gap) else ""
+            return f"{sol.message or sol.status}{gap}"
+    return ""
+
+
 # --- plots -----------------------------------------------------------------------------------------
 
 
@@ -386,7 +397,9 @@ def report_md(result: DemoResult, doc: dict[str, Any], files: list[str]) -> str:
               + (f", {laid} piece(s) on its head laid down" if laid else "")
               + (f", {stood} lying object(s) stood up" if stood else "") + f", {doc['repair_rounds']} repair round(s)"]
     if sol is not None:
-        lines.append(f"- tour: {sol['cost']:.3f} m ({c.method}, {sol['status']}); greedy {sol['greedy_cost']:.3f} m")
+        why = stop_reason(result)
+        lines.append(f"- tour: {sol['cost']:.3f} m ({c.method}, {sol['status']}{': ' + why if why else ''}); "
+                     f"greedy {sol['greedy_cost']:.3f} m")
     if doc["faults"]:
         lines += ["", "## Faults", "", "| # | kind | after move | sim time (s) | object | what | noticed | handled |",
                   "| --- | --- | --- | --- | --- | --- | --- | --- |"]

@@ -18,7 +18,8 @@ from arrange.scenes import SCENES
 from arrange.scenes.chess import START_FEN
 from arrange.scenes.spec import SceneSpec
 from arrange.scenes.task import Reading, State
-from arrange.solver.types import Move, Solution
+from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT
+from arrange.solver.types import Move, Solution, SolveParams
 
 DEMOS = tuple(SCENES)  # "chess", "pack", "conveyor"
 DEMO_METHODS = ("mip", "greedy", "shaking", "heuristic")
@@ -38,7 +39,8 @@ class DemoConfig:
     n_groups: int = 3  # conveyor: belt stops (sections)
     resort: int = 0  # pack: objects that start in a compartment of another class
     method: str = "mip"
-    time_limit: float = 20.0  # s, per solve
+    time_limit: float = DEMO_TIME_LIMIT  # s, per solve (a cap: a solve it stops may differ from run to run)
+    node_limit: int | None = DEMO_NODE_LIMIT  # mip: branch-and-bound nodes per phase (None: the clock alone)
     repair_rounds: int = 2  # closed loop: extra perceive-plan-execute rounds when the reading is wrong
     noise: bool = False  # camera noise (depth, pose, light) on the overhead camera
     faults: str = ""  # faults to inject, as `--faults` takes them (kind[:count],...; see arrange.faults)
@@ -54,6 +56,9 @@ class DemoConfig:
             raise ValueError(f"method: expected one of {', '.join(DEMO_METHODS)}, got {self.method!r}")
         if not (isinstance(self.time_limit, int | float) and 0 < self.time_limit < math.inf):
             raise ValueError(f"time_limit: expected a positive number of seconds, got {self.time_limit!r}")
+        if self.node_limit is not None and (isinstance(self.node_limit, bool) or not isinstance(self.node_limit, int)
+                                            or self.node_limit < 1):
+            raise ValueError(f"node_limit: expected a positive integer or None, got {self.node_limit!r}")
         if not (isinstance(self.repair_rounds, int) and 0 <= self.repair_rounds <= 5):
             raise ValueError(f"repair_rounds: expected an integer in 0..5, got {self.repair_rounds!r}")
         if not (isinstance(self.frames, int) and 0 <= self.frames <= 100_000):
@@ -67,6 +72,11 @@ class DemoConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+    def solve_params(self, seed: int) -> SolveParams:
+        """The parameters of every solve of the run (the node limit only where the method has a search)."""
+        return SolveParams(method=self.method, time_limit=self.time_limit, seed=seed,
+                           node_limit=self.node_limit if self.method == "mip" else None)
 
 
 @dataclass(frozen=True)

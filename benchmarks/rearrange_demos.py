@@ -33,6 +33,7 @@ from arrange import datasets  # noqa: E402
 from arrange.problem import write_text_atomic  # noqa: E402
 from arrange.scenes.chess import START_FEN, position_of_pgn  # noqa: E402
 from arrange.scenes.rig import BOARD_PICK_COST, BOARD_SECONDS_PER_M, PICK_COST, SECONDS_PER_M  # noqa: E402
+from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT  # noqa: E402
 
 TARGET_WALL = 90.0  # s, the most a 32-piece run may take
 
@@ -110,7 +111,9 @@ def table(runs: list[Run], wall: float, workers: int) -> str:
              "set up from the start, each with seeds "
              f"{sorted({r.seed for r in chess})}; pack: `--resort 3`, seeds {sorted({r.seed for r in pack})}. "
              f"pick_cost {BOARD_PICK_COST} m on the board (benchmarks/pick_cost_board.md), {PICK_COST} m in the tray "
-             "(benchmarks/pick_cost.md), solver `mip` with the demos' 20 s limit per solve. "
+             "(benchmarks/pick_cost.md), solver `mip` with the demos' limits per solve: "
+             f"{DEMO_NODE_LIMIT} branch-and-bound nodes per phase (a plan that limit stops is the same on every "
+             f"run), {DEMO_TIME_LIMIT:g} s as a cap. "
              f"{workers} runs at a time on 2 shared cores, so wall times include waiting for the other run.", ""]
     for label, group in (("chess reset", [r for r in chess if r.name.endswith("reset")]),
                          ("chess set-up", [r for r in chess if r.name.endswith("set-up")]), ("pack resort 3", pack)):
@@ -121,6 +124,8 @@ def table(runs: list[Run], wall: float, workers: int) -> str:
                   f"- correct (perception and ground truth): {sum(r.correct for r in group)} / {len(group)}",
                   f"- wall per run: median {statistics.median(walls):.1f} s, max {max(walls):.1f} s "
                   f"(runs over {TARGET_WALL:.0f} s: {sum(w > TARGET_WALL for w in walls)})",
+                  f"- solve per run: median {statistics.median(r.solve_s for r in group):.1f} s, max "
+                  f"{max(r.solve_s for r in group):.1f} s",
                   f"- moves per run: mean {statistics.mean(r.moves for r in group):.1f}, buffer moves in all "
                   f"{sum(r.buffer_moves for r in group)}; solver status: "
                   + ", ".join(f"{s} {sum(r.status == s for r in group)}" for s in sorted({r.status for r in group})),

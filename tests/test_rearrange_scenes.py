@@ -176,3 +176,27 @@ def test_reset_after_a_short_game(tmp_path: Path) -> None:
     assert code == 0 and fs["correct"], fs["problems"]
     assert fs["ground_truth"] == chess.START_FEN
     assert len([o for o in doc["objects"] if o["slot"] is not None]) == 32
+
+
+def test_the_demos_end_a_search_by_work_so_the_seed_decides_the_plan() -> None:
+    """A demo's mip stops at its node limit, not at the clock: on a 32-piece reset that is not proven within the
+    limit, two solves give the same plan, say why they stopped, and stay far inside the time cap."""
+    from arrange.datasets import path
+    from arrange.runs import DemoConfig
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.scenes.rig import BOARD_PICK_COST
+    from arrange.solver import check, solve
+
+    fin = final_placement(path("rearrange", "games", "evergreen_1852.pgn"))
+    cfg = DemoConfig(node_limit=20)
+    params = cfg.solve_params(seed=7)
+    assert params.node_limit == 20 and params.time_limit == cfg.time_limit == 60.0
+    assert DemoConfig(method="greedy").solve_params(seed=7).node_limit is None  # no search to limit
+    p = rearrangement_problem(fin, START_PLACEMENT, BOARD_PICK_COST, "evergreen_reset").problem
+    runs = [solve(p, params) for _ in range(2)]
+    for r in runs:
+        assert r.status == "feasible" and r.message == "node limit reached" and r.seconds < 30
+        assert check(p, r.tour).feasible and r.bound < r.cost
+    assert runs[0].tour == runs[1].tour
+    with pytest.raises(ValueError, match="node_limit: expected a positive integer or None, got 0"):
+        DemoConfig(node_limit=0)

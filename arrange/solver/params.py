@@ -10,6 +10,11 @@ import math
 from dataclasses import dataclass, field
 
 METHODS = ("mip", "pulp", "shaking", "greedy", "bruteforce", "heuristic")
+# A demo's mip search ends by work, so that the seed decides the plan; the clock only caps it. 300 nodes per
+# phase end each of the 24 32-piece chess rearrangements (data/rearrange/chess at the board's pick_cost) within
+# 32 s; DEMO_TIME_LIMIT leaves room for a slower machine.
+DEMO_NODE_LIMIT = 300
+DEMO_TIME_LIMIT = 60.0  # s per solve
 HEURISTIC_TIME_LIMIT = 50.0  # seconds for tour + bound when the caller gives none (binds from about 1,500 pairs)
 
 
