@@ -10,11 +10,14 @@ equivalent (m/s), a / b the fixed time as metres of travel -- the `pick_cost` of
 On a board (chess from a position: pieces move a few squares, or between the board and the storage area) a move
 takes longer than that fit says, the arm accelerating and braking within short legs; `--board K` fits the same
 model over K games' reset and set-up runs (seed 0), `arrange.scenes.rig.BOARD_PICK_COST`, written to
-pick_cost_board.md.
+pick_cost_board.md. In a tray re-sort (`pack --resort 3`: objects picked out of compartments and put into others)
+moves are shorter than a scatter's too; `--tray K` fits over K seeds of it, `arrange.scenes.rig.TRAY_PICK_COST`,
+written to pick_cost_tray.md.
 
     .venv/bin/python benchmarks/pick_cost.py                 # 3 chess, 3 pack, 2 conveyor runs; writes pick_cost.md
     .venv/bin/python benchmarks/pick_cost.py --runs 1 --no-write
     .venv/bin/python benchmarks/pick_cost.py --board 3       # 3 games from a position; writes pick_cost_board.md
+    .venv/bin/python benchmarks/pick_cost.py --tray 8        # 8 tray re-sorts; writes pick_cost_tray.md
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ import numpy as np
 from arrange.pipeline import run_demo
 from arrange.problem import write_text_atomic
 from arrange.runs import DemoConfig, DemoResult
-from arrange.scenes.rig import BOARD_PICK_COST, PICK_COST
+from arrange.scenes.rig import BOARD_PICK_COST, PICK_COST, TRAY_PICK_COST
 
 HERE = Path(__file__).resolve().parent
 
@@ -85,9 +88,15 @@ def main() -> None:
     ap.add_argument("--no-write", action="store_true", help="print only, do not write pick_cost.md")
     ap.add_argument("--board", type=int, default=0, metavar="K",
                     help="instead: fit over K games' chess reset and set-up runs from a position (seed 0)")
+    ap.add_argument("--tray", type=int, default=0, metavar="K",
+                    help="instead: fit over K seeds of pack --resort 3 (objects in wrong compartments)")
     args = ap.parse_args()
+    if args.board and args.tray:
+        ap.error("--board and --tray: choose one")
     named: list[tuple[str, DemoConfig]] = []
-    if args.board:
+    if args.tray:
+        named += [(f"resort-{s}", DemoConfig(demo="pack", seed=s, resort=3)) for s in range(args.tray)]
+    elif args.board:
         sys.path.insert(0, str(HERE))
         from rearrange_demos import jobs
 
@@ -120,11 +129,20 @@ def main() -> None:
     corr = float(np.corrcoef(pred, meas)[0, 1]) if len(per_run) > 1 else math.nan
     rel = [abs(p - m) / m for _, _, _, p, m in per_run]
     resid = [m.seconds - (a + b * m.legs) for m in times]
-    what = "chess runs from a position (the pieces on the board, the rest in storage)" if args.board else "demo runs"
-    constant = f"`arrange.scenes.rig.BOARD_PICK_COST` is {BOARD_PICK_COST}" if args.board else \
-        f"`arrange.scenes.rig.PICK_COST` is {PICK_COST}"
+    if args.tray:
+        what, constant, where = ("tray re-sorts (pack --resort 3: 3 objects in compartments of another class, the "
+                                 "rest scattered)", f"`arrange.scenes.rig.TRAY_PICK_COST` is {TRAY_PICK_COST}",
+                                 " (in a tray)")
+        flag, out = f" --tray {args.tray}", "pick_cost_tray.md"
+    elif args.board:
+        what, constant, where = ("chess runs from a position (the pieces on the board, the rest in storage)",
+                                 f"`arrange.scenes.rig.BOARD_PICK_COST` is {BOARD_PICK_COST}", " (on a board)")
+        flag, out = f" --board {args.board}", "pick_cost_board.md"
+    else:
+        what, constant, where = "demo runs", f"`arrange.scenes.rig.PICK_COST` is {PICK_COST}", ""
+        flag, out = "", "pick_cost.md"
     lines = [
-        "# pick_cost: the arm's fixed time per move, as metres of travel" + (" (on a board)" if args.board else ""),
+        "# pick_cost: the arm's fixed time per move, as metres of travel" + where,
         "",
         f"Fit over {len(times)} placed moves of {len(runs)} {what} (main rounds): simulated time per move "
         f"t = a + b d, d = travel of its two legs.",
@@ -147,12 +165,11 @@ def main() -> None:
               f"{100 * statistics.mean(rel):.1f} %, max {100 * max(rel):.1f} %.", "",
               f"Machine: {platform.machine()}, Python {platform.python_version()}; wall {wall:.0f} s for the runs. "
               "Simulated time does not depend on the machine's load.", "",
-              "Reproduce: `.venv/bin/python benchmarks/pick_cost.py" + (f" --board {args.board}" if args.board else "")
-              + "`.", ""]
+              f"Reproduce: `.venv/bin/python benchmarks/pick_cost.py{flag}`.", ""]
     text = "\n".join(lines)
     print(text)
     if not args.no_write:
-        write_text_atomic(HERE / ("pick_cost_board.md" if args.board else "pick_cost.md"), text)
+        write_text_atomic(HERE / out, text)
 
 
 if __name__ == "__main__":

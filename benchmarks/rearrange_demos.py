@@ -32,7 +32,12 @@ sys.path.insert(0, str(REPO))
 from arrange import datasets  # noqa: E402
 from arrange.problem import write_text_atomic  # noqa: E402
 from arrange.scenes.chess import START_FEN, position_of_pgn  # noqa: E402
-from arrange.scenes.rig import BOARD_PICK_COST, BOARD_SECONDS_PER_M, PICK_COST, SECONDS_PER_M  # noqa: E402
+from arrange.scenes.rig import (  # noqa: E402
+    BOARD_PICK_COST,
+    BOARD_SECONDS_PER_M,
+    TRAY_PICK_COST,
+    TRAY_SECONDS_PER_M,
+)
 from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT  # noqa: E402
 
 TARGET_WALL = 90.0  # s, the most a 32-piece run may take
@@ -83,7 +88,7 @@ def _one(job: tuple[str, str, int, dict[str, object]]) -> Run:
     return Run(name, demo, seed, r.correct, bool(v and v.perceived.correct), bool(v and v.ground_truth.correct),
                wall, len(r.moves), placed, buffers, cost, ct.greedy_cost if ct is not None else math.nan,
                ct.status if ct is not None else "-", r.timings.get("solve", 0.0), sim,
-               cost * (BOARD_SECONDS_PER_M if demo == "chess" else SECONDS_PER_M),
+               cost * (BOARD_SECONDS_PER_M if demo == "chess" else TRAY_SECONDS_PER_M),
                r.error)
 
 
@@ -110,8 +115,8 @@ def table(runs: list[Run], wall: float, workers: int) -> str:
              f"Chess: {len({r.name.split()[0] for r in chess})} games (data/rearrange/games), reset to the start and "
              "set up from the start, each with seeds "
              f"{sorted({r.seed for r in chess})}; pack: `--resort 3`, seeds {sorted({r.seed for r in pack})}. "
-             f"pick_cost {BOARD_PICK_COST} m on the board (benchmarks/pick_cost_board.md), {PICK_COST} m in the tray "
-             "(benchmarks/pick_cost.md), solver `mip` with the demos' limits per solve: "
+             f"pick_cost {BOARD_PICK_COST} m on the board (benchmarks/pick_cost_board.md), {TRAY_PICK_COST} m in the "
+             "tray (benchmarks/pick_cost_tray.md), solver `mip` with the demos' limits per solve: "
              f"{DEMO_NODE_LIMIT} branch-and-bound nodes per phase (a plan that limit stops is the same on every "
              f"run), {DEMO_TIME_LIMIT:g} s as a cap. "
              f"{workers} runs at a time on 2 shared cores, so wall times include waiting for the other run.", ""]
@@ -148,8 +153,8 @@ def table(runs: list[Run], wall: float, workers: int) -> str:
                   f"time {float(np.corrcoef(pred, meas)[0, 1]):.3f}, mean absolute error "
                   f"{100 * float(err.mean()):.1f} %, "
                   f"max {100 * float(err.max()):.1f} % (predicted = tour cost x {BOARD_SECONDS_PER_M} s/m on the "
-                  f"board, x {SECONDS_PER_M} s/m in the tray; the cost holds {BOARD_PICK_COST} m, {PICK_COST} m per "
-                  "move)."]
+                  f"board, x {TRAY_SECONDS_PER_M} s/m in the tray; the cost holds {BOARD_PICK_COST} m, "
+                  f"{TRAY_PICK_COST} m per move)."]
     lines += ["", f"Machine: {platform.machine()}, Python {platform.python_version()}; the whole benchmark "
               f"{wall:.0f} s.",
               "", "Reproduce: `.venv/bin/python benchmarks/rearrange_demos.py` (or `benchmarks/rearrange.py --part "

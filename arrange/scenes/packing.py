@@ -31,7 +31,7 @@ from arrange.scenes.common import (
     split_counts,
 )
 from arrange.scenes.problems import PerceivedProblem, problem_from_pieces, rearrangement_from_pieces
-from arrange.scenes.rig import MIN_REACH, PICK_COST
+from arrange.scenes.rig import MIN_REACH, TRAY_PICK_COST
 from arrange.scenes.spec import REST_XY, ObjectPose, SceneObject, SceneSpec, Slot
 from arrange.scenes.task import Reading, Selector, Stage
 
@@ -236,7 +236,7 @@ class PackTask:
             # as many compartments of each class must end full as the scene has objects of it (so far, on a
             # belt); objects beyond that (an intruder) may go to a spare compartment or the outbox
             want = Counter(ob.type for ob in self.spec.objects if ob.section <= stage.section)
-            return rearrangement_from_pieces(spec, pieces, pick_cost=PICK_COST, region=stage.region, fill=want)
+            return rearrangement_from_pieces(spec, pieces, pick_cost=TRAY_PICK_COST, region=stage.region, fill=want)
         return problem_from_pieces(spec, pieces, section=stage.section, region=stage.region)
 
     def read(self, pieces: Pieces) -> Reading:

@@ -60,3 +60,9 @@ SECONDS_PER_M = 1.387  # and the time per metre of that fit
 # pick_cost_board.md).
 BOARD_PICK_COST = 2.0  # 2.27 s per move at 0.90 m/s
 BOARD_SECONDS_PER_M = 1.115
+
+# In a tray re-sort (objects picked out of compartments, put into others) legs are shorter than a scatter's and
+# the fixed time weighs more (fitted by benchmarks/pick_cost.py --tray over pack --resort 3 runs,
+# pick_cost_tray.md); the tray's plans from where objects stand use it.
+TRAY_PICK_COST = 1.5  # 1.66 s per move at 0.89 m/s
+TRAY_SECONDS_PER_M = 1.126
