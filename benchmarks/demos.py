@@ -21,6 +21,7 @@ from pathlib import Path
 from arrange.pipeline import run_demo
 from arrange.record import combined
 from arrange.runs import DemoConfig
+from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT
 
 OUT = Path(__file__).with_suffix(".md")
 ROWS = Path(__file__).with_suffix(".json")  # the rows behind the table, so that demos can be rerun one at a time
@@ -65,7 +66,8 @@ def run_one(demo: str, seed: int, time_limit: float) -> Row:
 def table(rows: list[Row], planned: dict[str, int], seconds: float) -> str:
     lines = ["# Demo benchmark", "",
              "Each run: sample the scene from its seed, perceive (overhead RGB-D, no ground truth), solve (exact",
-             "MIP, 20 s limit per solve), execute with finger grasps, perceive the final state, verify it against",
+             f"MIP, the demos' limits per solve: {DEMO_NODE_LIMIT} nodes, {DEMO_TIME_LIMIT:g} s as a cap), execute "
+             "with finger grasps, perceive the final state, verify it against",
              "the target by perception and by ground truth (both must agree), up to 2 repair rounds.",
              "No frames rendered. Demos at their defaults: chess = full 32-piece standard start; packing = 12 objects",
              "of 4 classes; conveyor = 12 objects, 4 classes, 3 belt stops.", "",
@@ -104,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 of each demo (default 10)")
     ap.add_argument("--demos", nargs="+", default=["chess", "pack", "conveyor"], choices=["chess", "pack",
                                                                                             "conveyor"])
-    ap.add_argument("--time-limit", type=float, default=20.0, help="solver limit per solve (default 20 s)")
+    ap.add_argument("--time-limit", type=float, default=DEMO_TIME_LIMIT,
+                    help=f"solver time cap per solve (default {DEMO_TIME_LIMIT:g} s; the demos' node limit holds too)")
     ap.add_argument("--no-write", action="store_true", help="print the table instead of writing demos.md")
     ap.add_argument("--keep", action="store_true",
                     help="keep the rows of the other demos from demos.json (rerun only --demos)")
