@@ -380,7 +380,7 @@ def summary(result: object, folder: Path, wall: float) -> str:
         lines.append(f"  tour length      {ct.cost:.3f} m ({c.method}, {ct.status}); greedy {ct.greedy_cost:.3f} m "
                      f"({rel:+.1f} %)")
         if why:
-            lines.append(f"  stopped by       {why}")
+            lines.append(f"  not proven       {why}")
         lines.append(f"  solve time       {result.timings.get('solve', 0.0):.1f} s")
     placed = sum(m.outcome == "placed" for m in result.moves)
     stood = sum(m.outcome == STOOD_UP for m in result.moves)

@@ -18,6 +18,7 @@ import argparse
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -209,19 +210,28 @@ def main() -> int:
     ap.add_argument("--random", type=int, default=300, help="random tiny instances against brute force")
     ap.add_argument("--seed", type=int, default=20261215)
     ap.add_argument("--write-instances", action="store_true", help="write data/rearrange/chess/ first")
+    ap.add_argument("--chess-only", action="store_true", help="only the chess sections (3 and 4)")
     ap.add_argument("--out", default=str(REPO / "benchmarks" / "rearrange.md"))
     args = ap.parse_args()
     folder = REPO / "data" / "rearrange" / "chess"
     if args.write_instances or not folder.is_dir():
         write_instances(chess_instances(args.pick_cost), folder)
-    lines = ["# Rearrangement benchmark (solver part)", "",
-             f"`.venv/bin/python benchmarks/rearrange.py --part solver --time-limit {args.time_limit:g} "
-             f"--pick-cost {args.pick_cost:g} --random {args.random}` (2 shared cores; times are wall clock).", ""]
-    t0 = time.perf_counter()
-    part_references(lines)
-    part_random(lines, args.random, args.seed)
-    part_chess(lines, args.pick_cost, args.time_limit, folder)
-    part_time_limit(lines, args.pick_cost)
+    stored = load(next(iter(sorted(folder.glob("*.json"))))).pick_cost
+    with tempfile.TemporaryDirectory() as tmp:
+        if stored != args.pick_cost:  # the fresh processes must solve these instances, not the stored ones
+            folder = Path(tmp)
+            write_instances(chess_instances(args.pick_cost), folder)
+        lines = ["# Rearrangement benchmark (solver part)", "",
+                 f"`.venv/bin/python benchmarks/rearrange.py --part solver --time-limit {args.time_limit:g} "
+                 f"--pick-cost {args.pick_cost:g} " + ("--chess-only" if args.chess_only else f"--random {args.random}")
+                 + (f" --out benchmarks/{Path(args.out).name}" if Path(args.out).name != "rearrange.md" else "")
+                 + "` (2 shared cores; times are wall clock).", ""]
+        t0 = time.perf_counter()
+        if not args.chess_only:
+            part_references(lines)
+            part_random(lines, args.random, args.seed)
+        part_chess(lines, args.pick_cost, args.time_limit, folder)
+        part_time_limit(lines, args.pick_cost)
     lines.append(f"Whole run: {time.perf_counter() - t0:.0f} s.")
     Path(args.out).write_text("\n".join(lines) + "\n", encoding="utf-8")
     print("\n".join(lines))
