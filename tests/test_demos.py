@@ -93,6 +93,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
     (("chess", "--target", "rnbqkbnr/pppppppp/8/8/8/8/PPPPPPPP/RNBQKBN"), "target_fen"),
     (("chess", "--target", "QQQ1k3/8/8/8/8/8/8/4K3"), "the set has 1"),
     (("pack", "--objects", "40"), "n_objects"),
+    (("chess", "--node-limit", "0"), "--node-limit: expected a positive integer, got '0'"),
 ])
 def test_bad_input_exit_2_and_nothing_written(tmp_path: Path, args: tuple[str, ...], words: str) -> None:
     """An illegal FEN or more pieces than the scene has: a message naming the field, exit 2, no folder."""
