@@ -145,12 +145,14 @@ def test_sigterm_stops_a_typed_solve(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_second_sigint_aborts_at_once(large: Path) -> None:
     """A second SIGINT while the first one's stop is under way (in the LP phase, where answering takes a moment)
-    ends the process at once with exit 130 and no answer. The second follows within 10 ms: on an idle machine
-    the first stop's answer can be out within 100 ms."""
+    ends the process at once with exit 130 and no answer. The second is sent once the first is acknowledged:
+    sent sooner, both may land while HiGHS holds the main thread and Python then runs its handler once (the
+    first stop's answer takes about 0.3 s after the acknowledgement on an idle machine)."""
     run = Solve(large)
     run.wait_for(" LP, round")
     run.signal(signal.SIGINT)
-    run.signal(signal.SIGINT, after=0.01)
+    run.wait_for("once more to abort at once")
+    run.signal(signal.SIGINT)
     code, out, err, waited = run.finish()
     assert code == 130
     assert out == ""
