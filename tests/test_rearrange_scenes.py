@@ -200,3 +200,32 @@ def test_the_demos_end_a_search_by_work_so_the_seed_decides_the_plan() -> None:
     assert runs[0].tour == runs[1].tour
     with pytest.raises(ValueError, match="node_limit: expected a positive integer or None, got 0"):
         DemoConfig(node_limit=0)
+
+
+def test_a_plan_not_proven_says_why_in_the_summary_and_the_report(tmp_path: Path) -> None:
+    """A round stopped by the node limit: the summary's 'not proven' line and report.md's tour line give the
+    message and the gap; a proven round gives neither."""
+    from dataclasses import replace
+
+    from arrange.cli import summary
+    from arrange.datasets import path
+    from arrange.pipeline import prepare
+    from arrange.record import report_doc, report_md, stop_reason
+    from arrange.runs import DemoConfig, DemoResult, RoundRecord
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver import SolveParams, solve
+
+    fin = final_placement(path("rearrange", "games", "evergreen_1852.pgn"))
+    p = rearrangement_problem(fin, START_PLACEMENT, 2.0, "evergreen_reset").problem
+    stopped = solve(p, SolveParams(method="mip", node_limit=1))
+    assert stopped.status == "feasible" and stopped.message == "node limit reached"
+    cfg = DemoConfig(seed=3)
+    rec = RoundRecord(0, 0, p, tuple(range(p.n_placeholders)), stopped, stopped.cost, p.n_items)
+    res = DemoResult(cfg, prepare(cfg), (rec,), (), None, (), {}, {"solve": stopped.seconds}, p.n_items)
+    why = stop_reason(res)
+    assert why == f"node limit reached, gap {100 * stopped.gap:.2f} %" and 0 < stopped.gap < 0.05
+    assert f"not proven       {why}" in summary(res, tmp_path, 1.0)
+    assert f"(mip, feasible: {why})" in report_md(res, report_doc(res), [])
+    proven = replace(rec, solution=replace(stopped, status="optimal", bound=stopped.cost))
+    assert stop_reason(replace(res, rounds=(proven,))) == ""
+    assert "not proven" not in summary(replace(res, rounds=(proven,)), tmp_path, 1.0)
