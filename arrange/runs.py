@@ -18,7 +18,7 @@ from arrange.scenes import SCENES
 from arrange.scenes.chess import START_FEN
 from arrange.scenes.spec import SceneSpec
 from arrange.scenes.task import Reading, State
-from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT
+from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT, node_limit_ok
 from arrange.solver.types import Move, Solution, SolveParams
 
 DEMOS = tuple(SCENES)  # "chess", "pack", "conveyor"
@@ -56,8 +56,7 @@ class DemoConfig:
             raise ValueError(f"method: expected one of {', '.join(DEMO_METHODS)}, got {self.method!r}")
         if not (isinstance(self.time_limit, int | float) and 0 < self.time_limit < math.inf):
             raise ValueError(f"time_limit: expected a positive number of seconds, got {self.time_limit!r}")
-        if self.node_limit is not None and (isinstance(self.node_limit, bool) or not isinstance(self.node_limit, int)
-                                            or self.node_limit < 1):
+        if not node_limit_ok(self.node_limit):
             raise ValueError(f"node_limit: expected a positive integer or None, got {self.node_limit!r}")
         if not (isinstance(self.repair_rounds, int) and 0 <= self.repair_rounds <= 5):
             raise ValueError(f"repair_rounds: expected an integer in 0..5, got {self.repair_rounds!r}")

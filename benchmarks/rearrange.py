@@ -216,7 +216,7 @@ def main() -> int:
     folder = REPO / "data" / "rearrange" / "chess"
     if args.write_instances or not folder.is_dir():
         write_instances(chess_instances(args.pick_cost), folder)
-    stored = load(next(iter(sorted(folder.glob("*.json"))))).pick_cost
+    stored = load(sorted(folder.glob("*.json"))[0]).pick_cost
     with tempfile.TemporaryDirectory() as tmp:
         if stored != args.pick_cost:  # the fresh processes must solve these instances, not the stored ones
             folder = Path(tmp)

@@ -213,10 +213,11 @@ def test_a_plan_not_proven_says_why_in_the_summary_and_the_report(tmp_path: Path
     from arrange.record import report_doc, report_md, stop_reason
     from arrange.runs import DemoConfig, DemoResult, RoundRecord
     from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.scenes.rig import BOARD_PICK_COST
     from arrange.solver import SolveParams, solve
 
     fin = final_placement(path("rearrange", "games", "evergreen_1852.pgn"))
-    p = rearrangement_problem(fin, START_PLACEMENT, 2.0, "evergreen_reset").problem
+    p = rearrangement_problem(fin, START_PLACEMENT, BOARD_PICK_COST, "evergreen_reset").problem
     stopped = solve(p, SolveParams(method="mip", node_limit=1))
     assert stopped.status == "feasible" and stopped.message == "node limit reached"
     cfg = DemoConfig(seed=3)

@@ -18,6 +18,10 @@ DEMO_TIME_LIMIT = 60.0  # s per solve
 HEURISTIC_TIME_LIMIT = 50.0  # seconds for tour + bound when the caller gives none (binds from about 1,500 pairs)
 
 
+def node_limit_ok(value: object) -> bool:
+    """None (no limit) or a positive integer (not a bool)."""
+    return value is None or (isinstance(value, int) and not isinstance(value, bool) and value >= 1)
+
 @dataclass(frozen=True)
 class HeuristicParams:
     """Tunables of the iterated local search (method heuristic, and the start of method mip).
@@ -275,8 +279,7 @@ class SolveParams:
             raise ValueError(f"seed: expected a non-negative integer, got {self.seed!r}")
         if self.buffer_uses is not None and self.buffer_uses < 0:
             raise ValueError(f"buffer_uses: expected a non-negative integer, got {self.buffer_uses!r}")
-        if self.node_limit is not None and (isinstance(self.node_limit, bool) or not isinstance(self.node_limit, int)
-                                            or self.node_limit < 1):
+        if not node_limit_ok(self.node_limit):
             raise ValueError(f"node_limit: expected a positive integer, got {self.node_limit!r}")
         if self.node_limit is not None and self.method != "mip":
             raise ValueError(f"node_limit: only method 'mip' has a branch-and-bound search to limit, not "
