@@ -587,7 +587,9 @@ def _fault_reports(run: _Run, correct: bool) -> tuple[FaultReport, ...]:
     for d in run.injector.done:
         kinds = {"blind": ("frame",), "slip": ("move",)}.get(d.fault.kind, ("move", "reading", "frame"))
         seen = next((n for n in run.notices if n.kind in kinds and n.sim_time >= d.sim_time), None)
-        if seen is None:
+        if not d.applied:
+            handled = "nothing to handle: not applied"
+        elif seen is None:
             handled = "no effect on the target was seen" if correct else "not noticed"
         elif seen.kind == "frame":
             handled = "the frame was taken again"
@@ -598,7 +600,7 @@ def _fault_reports(run: _Run, correct: bool) -> tuple[FaultReport, ...]:
         if d.fault.kind == "steal" and not correct:
             handled += "; the target could not be reached: the verdict names what is missing"
         out.append(FaultReport(d.fault.kind, d.moves_done, round(d.sim_time, 3), d.object, d.type, d.note, seen,
-                               handled))
+                               handled, d.applied))
     return tuple(out)
 
 

@@ -337,7 +337,7 @@ def report_doc(result: DemoResult) -> dict[str, Any]:
         "error": result.error,
         "stopped": result.stopped,
         "faults": [{"kind": f.kind, "moves_done": f.moves_done, "sim_time": f.sim_time, "object": f.object,
-                    "type": f.type, "what": f.note,
+                    "type": f.type, "what": f.note, "applied": f.applied,
                     "noticed": None if f.noticed is None else {
                         "moves_done": f.noticed.moves_done, "sim_time": round(f.noticed.sim_time, 3),
                         "how": f.noticed.kind, "what": f.noticed.text},

@@ -167,7 +167,8 @@ class Notice:
 
 @dataclass(frozen=True)
 class FaultReport:
-    """One injected fault beside what the loop made of it: the first notice after it, and how it was handled."""
+    """One injected fault beside what the loop made of it: the first notice after it, and how it was handled
+    (`applied` False: the injector found no way to apply it and left the world as it was)."""
 
     kind: str
     moves_done: int
@@ -177,6 +178,7 @@ class FaultReport:
     note: str
     noticed: Notice | None
     handled: str
+    applied: bool = True
 
 
 @dataclass(frozen=True)

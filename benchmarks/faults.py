@@ -51,6 +51,7 @@ class Run:
     noticed: int
     injected: int
     error: str
+    applied: int = -1  # faults the injector could apply (-1: not recorded, runs kept from before it was)
 
 
 def _one(job: tuple[str, int, str]) -> Run:
@@ -67,7 +68,8 @@ def _one(job: tuple[str, int, str]) -> Run:
         "missing" in p or "not in a" in p or "want" in p or "neither" in p for p in v.ground_truth.problems)
     honest = (not r.correct) and named
     return Run(scene, seed, faults, r.correct, truth, honest, len(r.moves), sum(m.sim_seconds for m in r.moves), wall,
-               sum(f.noticed is not None for f in r.faults), len(r.faults), r.error[:80])
+               sum(f.noticed is not None for f in r.faults), len(r.faults), r.error[:80],
+               sum(f.applied for f in r.faults))
 
 
 def mixed(seed: int) -> str:
@@ -77,6 +79,13 @@ def mixed(seed: int) -> str:
     return f"{KINDS[int(a)]},{KINDS[int(b)]}"
 
 
+def applied(group: list[Run]) -> str:
+    """Faults applied of those injected, or "-" when some runs were kept from before it was recorded."""
+    if any(r.applied < 0 for r in group):
+        return "-"
+    return f"{sum(r.applied for r in group)} / {sum(r.injected for r in group)}"
+
+
 def summarise(runs: list[Run], seeds: int, kinds: list[str]) -> str:
     base = {(r.scene, r.seed): r for r in runs if not r.faults}
     lines = ["# Faults during a run: detected, recovered, never a false \"correct\"", "",
@@ -84,16 +93,19 @@ def summarise(runs: list[Run], seeds: int, kinds: list[str]) -> str:
              "both in occupancy mode (every object planned from where it stands). Recovered = correct by perception "
              "and ground truth, among runs whose target was still reachable (no theft). False correct = a correct "
              "verdict while the ground-truth check finds the state wrong (target 0). Honest = not correct, and both "
-             "readings name what is missing. Extra moves / arm time / wall: mean against the same seed without "
-             "faults.", "",
-             "| scene | faults | runs | recovered (reachable) | false correct | honest (not reachable) | noticed | "
-             "extra moves | extra arm s | extra wall s |", "|---|---|---:|---|---:|---|---|---:|---:|---:|"]
+             "readings name what is missing. Applied = faults the injector could put into the world (a knock needs "
+             "a free flat spot 2-6 cm away that no wall or object reaches into, a theft an object still needed, an "
+             "intrusion a free target spot; otherwise the world is left exactly as it was). Extra moves / arm time "
+             "/ wall: mean against the same seed without faults.", "",
+             "| scene | faults | runs | recovered (reachable) | false correct | honest (not reachable) | applied | "
+             "noticed | extra moves | extra arm s | extra wall s |",
+             "|---|---|---:|---|---:|---|---|---|---:|---:|---:|"]
     rows = [(k, [r for r in runs if r.faults == k or (k == "mixed" and "," in r.faults)]) for k in [*kinds, "mixed"]]
     for scene in SCENES:
         b = [r for r in runs if r.scene == scene and not r.faults]
         if b:
             lines.append(f"| {scene} | none (baseline) | {len(b)} | {sum(r.correct for r in b)} / {len(b)} | "
-                         f"{sum(r.correct and not r.truth_correct for r in b)} | - | - | - | - | - |")
+                         f"{sum(r.correct and not r.truth_correct for r in b)} | - | - | - | - | - | - |")
         for k, group in rows:
             g = [r for r in group if r.scene == scene]
             if not g:
@@ -107,8 +119,8 @@ def summarise(runs: list[Run], seeds: int, kinds: list[str]) -> str:
             ds = statistics.mean(r.sim_s - q.sim_s for r, q in pairs) if pairs else float("nan")
             dw = statistics.mean(r.wall - q.wall for r, q in pairs) if pairs else float("nan")
             lines.append(f"| {scene} | {k} | {len(g)} | {rec} | {sum(r.correct and not r.truth_correct for r in g)} | "
-                         f"{hon} | {sum(r.noticed for r in g)} / {sum(r.injected for r in g)} | {dm:+.1f} | "
-                         f"{ds:+.1f} | {dw:+.1f} |")
+                         f"{hon} | {applied(g)} | {sum(r.noticed for r in g)} / {sum(r.injected for r in g)} | "
+                         f"{dm:+.1f} | {ds:+.1f} | {dw:+.1f} |")
     bad = [r for r in runs if r.faults and "steal" not in r.faults and not r.correct]
     if bad:
         lines += ["", "Runs not recovered:", ""]

@@ -85,6 +85,44 @@ def test_black_and_garbled_frames_are_refused() -> None:
     assert frame_fault(noisy).startswith("garbled frame")
 
 
+def test_a_knock_leaves_objects_only_where_they_can_stand() -> None:
+    """Knocks in a scene whose tray holds objects (re-sort): a knocked object lands where no wall or other body
+    reaches into it, or, with no such spot, is left exactly as it was (pose to the bit) and the fault is marked
+    not applied. (Rays at the footprint's centre and rim alone once let an object land across a thin wall.)"""
+    from arrange.faults import Fault
+    from arrange.pipeline import prepare
+    from arrange.runs import DemoConfig
+    from arrange.sim.bullet import pb
+    from arrange.sim.faults import OVERLAP_TOL, Injector
+    from arrange.sim.scene import build
+    from arrange.sim.world import World
+
+    spec = prepare(DemoConfig(demo="pack", seed=3, resort=6))
+    outcomes = set()
+    with World() as w:
+        built = build(w, spec)
+        w.step(50)
+        c = w.client
+        start = {b: pb.getBasePositionAndOrientation(b, physicsClientId=c) for b in built.object_ids}
+        others = [pb.getBodyUniqueId(k, physicsClientId=c) for k in range(pb.getNumBodies(physicsClientId=c))]
+        for seed in range(16):
+            for b, (pos, orn) in start.items():
+                pb.resetBasePositionAndOrientation(b, pos, orn, physicsClientId=c)
+            inj = Injector((Fault("knock", 0, 0),), w, built, np.random.default_rng(seed), (), (), ())
+            inj.before_move(0)
+            (d,) = inj.done
+            body = built.object_ids[d.object]
+            if d.applied:
+                depth = min((pt[8] for o in others if o != body
+                             for pt in pb.getClosestPoints(body, o, 0.0, physicsClientId=c)), default=0.0)
+                assert depth >= -OVERLAP_TOL, (seed, d.note, depth)
+                assert d.note.startswith("pushed")
+            else:
+                assert pb.getBasePositionAndOrientation(body, physicsClientId=c) == start[body], seed
+            outcomes.add(d.applied)
+    assert outcomes == {True, False}  # both cases met by these seeds
+
+
 def _run(tmp_path: Path, *args: str) -> tuple[int, dict]:  # type: ignore[type-arg]
     from arrange.cli import main
 

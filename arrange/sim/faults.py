@@ -22,6 +22,7 @@ from arrange.sim.world import World
 
 KNOCK_RANGE = (0.02, 0.06)  # m, how far a knock pushes an object
 KNOCK_TRIES = 40  # directions tried before a knock gives up (every one lands on another object)
+OVERLAP_TOL = 2e-4  # m: a knocked object reaching this far into another body would not stand there
 SLIP_AFTER_STEPS = 40  # physics steps into the carry before the fingers open
 SLIP_OPEN_STEPS = 60  # how long they stay open (the object falls) before they close on nothing
 LIMBO = (0.0, 4.0, -1.0)  # where a stolen object goes: off the table, out of every camera's view
@@ -30,7 +31,8 @@ LIMBO = (0.0, 4.0, -1.0)  # where a stolen object goes: off the table, out of ev
 @dataclass(frozen=True)
 class InjectedFault:
     """What the injector did: the fault, when (moves done, simulated time), to which object (its index in the
-    scene, -1 for none; extras count on after the spec's objects), from where to where, or why it could not."""
+    scene, -1 for none; extras count on after the spec's objects), from where to where, or why it could not
+    (`applied` False: the world was left as it was)."""
 
     fault: Fault
     moves_done: int
@@ -40,6 +42,7 @@ class InjectedFault:
     before: tuple[float, float, float] | None
     after: tuple[float, float, float] | None
     note: str = ""
+    applied: bool = True
 
 
 class Injector:
@@ -68,8 +71,8 @@ class Injector:
         return [x for x in out if x[0] not in self._stolen]
 
     def _record(self, fault: Fault, moves: int, obj: int, t: str, before: tuple[float, float, float] | None,
-                after: tuple[float, float, float] | None, note: str = "") -> None:
-        self.done.append(InjectedFault(fault, moves, self.world.sim_time, obj, t, before, after, note))
+                after: tuple[float, float, float] | None, note: str = "", applied: bool = True) -> None:
+        self.done.append(InjectedFault(fault, moves, self.world.sim_time, obj, t, before, after, note, applied))
 
     # --- between moves -----------------------------------------------------------------------------------
     def before_move(self, moves_done: int) -> None:
@@ -88,6 +91,8 @@ class Injector:
         yaw = math.atan2(2 * (orn[3] * orn[2] + orn[0] * orn[1]), 1 - 2 * (orn[1] ** 2 + orn[2] ** 2))
         radius = {b: self._radius(tt) for _, tt, b in objs}
         others = [(body_base_pose(self.world, b)[0], radius[b]) for _, _, b in objs if b != body]
+        c = self.world.client
+        held = pb.getBasePositionAndOrientation(body, physicsClientId=c), pb.getBaseVelocity(body, physicsClientId=c)
         reset_object(self.world, body, (LIMBO[0] + 1.0, LIMBO[1], 5.0))  # out of the way of the ray
         for _ in range(KNOCK_TRIES):
             d = float(self.rng.uniform(*KNOCK_RANGE))
@@ -99,10 +104,26 @@ class Injector:
             if z is None:
                 continue  # off the table, on an edge or a wall: it would not stand
             reset_object(self.world, body, (x, y, z + 0.0005), yaw)
+            if self._overlaps(body):  # the rays passed either side of a thin wall: it would stand inside it
+                reset_object(self.world, body, (LIMBO[0] + 1.0, LIMBO[1], 5.0))
+                continue
             self._record(f, moves, k, t, pos, (x, y, z), f"pushed {100 * d:.1f} cm")
             return
-        reset_object(self.world, body, pos, yaw)
-        self._record(f, moves, k, t, pos, pos, "no free spot to push it to: left where it was")
+        (com, orn_now), (lin, ang) = held  # exactly as it was, tilt and motion too
+        pb.resetBasePositionAndOrientation(body, com, orn_now, physicsClientId=c)
+        pb.resetBaseVelocity(body, lin, ang, physicsClientId=c)
+        self._record(f, moves, k, t, pos, pos, "no free spot to push it to: left where it was", applied=False)
+
+    def _overlaps(self, body: int) -> bool:
+        """The body, where it stands now, reaches into another body (a tray wall, an object, the arm)."""
+        c = self.world.client
+        for k in range(pb.getNumBodies(physicsClientId=c)):
+            other = pb.getBodyUniqueId(k, physicsClientId=c)
+            if other == body:
+                continue
+            if any(pt[8] < -OVERLAP_TOL for pt in pb.getClosestPoints(body, other, 0.0, physicsClientId=c)):
+                return True
+        return False
 
     def _flat_support(self, x: float, y: float, r: float) -> float | None:
         """The height of the flat surface under a footprint of radius r at (x, y), from rays at its centre and
@@ -119,7 +140,7 @@ class Injector:
     def _steal(self, f: Fault, moves: int) -> None:
         left = [k for k in self.needed if k not in self._stolen]
         if not left:
-            self._record(f, moves, -1, "", None, None, "nothing left to take")
+            self._record(f, moves, -1, "", None, None, "nothing left to take", applied=False)
             return
         k = left[int(self.rng.integers(len(left)))]
         body = self.built.object_ids[k]
@@ -135,7 +156,7 @@ class Injector:
         taken = [body_base_pose(self.world, b)[0] for _, _, b in objs]
         free = [p for p in self.targets if all(math.hypot(p[0] - q[0], p[1] - q[1]) > 0.03 for q in taken)]
         if not free or not self.intruder_kinds:
-            self._record(f, moves, -1, "", None, None, "no free target spot to put an intruder on")
+            self._record(f, moves, -1, "", None, None, "no free target spot to put an intruder on", applied=False)
             return
         spot = free[int(self.rng.integers(len(free)))]
         kind = self.intruder_kinds[int(self.rng.integers(len(self.intruder_kinds)))]
