@@ -185,8 +185,8 @@ def table(rows: list[Row], loop: float | None, steps: list[dict[str, Any]], full
                    f"{r.startup:.1f} | {r.task_total:.1f} | {r.task_median:.3f} | {r.overhead_ms:.0f} | "
                    f"{r.rss_mb:.0f} | {r.line_bytes:.0f} |")
     out += ["", "Speed-up is against the same workload on 1 local worker. The machine has 2 cores that other work",
-            "shares, so 2 runs at once cannot reach 2x; the ratio between engines in one row group is the figure",
-            "to read."]
+            "shares, so 2 runs at once reach about 2x at best, and a figure near or above it is partly the noise of",
+            "that sharing; the ratio between engines in one row group is the figure to read."]
     if loop is not None:
         tf = [r for r in rows if r.workload.startswith("time-frame")]
         one = next((r for r in tf if r.engine == "local" and r.workers == 1), None)
