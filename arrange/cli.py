@@ -91,10 +91,12 @@ def build_parser() -> argparse.ArgumentParser:
         d.add_argument("--seed", type=_nonneg_int, default=0, help="the one seed of the run (default 0)")
         if name == "chess":
             d.add_argument("--target", default=None, metavar="FEN",
-                           help="target placement (FEN or its first field; default: the standard start)")
+                           help="target placement (FEN or its first field, or 'start'; default: the standard "
+                                "start; with --from also 'empty': every piece into storage)")
             d.add_argument("--from", dest="from_position", default=None, metavar="FEN|FILE.pgn",
-                           help="start from this placement (a FEN, or the final position of a PGN file's first "
-                                "game): its pieces stand on their squares, the rest of the set in storage")
+                           help="start from this placement (a FEN, 'start', 'empty', or the final position of a "
+                                "PGN file's first game): its pieces stand on their squares, the rest of the set "
+                                "in storage")
             d.add_argument("--scatter-all", action="store_true",
                            help="scatter the whole 32-piece set even when the target needs fewer")
         else:
@@ -247,7 +249,7 @@ def _position(text: str) -> str:
         placement = position_of_pgn(raw, f"--from {text}")
         parse_target(placement, f"--from {text} (its final position)")
         return placement
-    return placement_of(parse_target(text, "--from"))
+    return placement_of(parse_target(text, "--from", allow_empty=True))
 
 
 def _writable_folder(path: Path) -> None:

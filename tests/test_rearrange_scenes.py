@@ -124,13 +124,16 @@ def test_resorted_tray_has_misplaced_objects_and_a_staging_cell() -> None:
 
 
 @pytest.mark.parametrize("args,words", [
-    (["--from", "8/8/8/8/8/8/8/8"], "--from: '8/8/8/8/8/8/8/8' is not a legal placement"),
+    (["--from", "4k2P/8/8/8/8/8/8/4K3"], "--from: '4k2P/8/8/8/8/8/8/4K3' is not a legal placement: pawns on"),
+    (["--from", "8/8/8/8/8/8/8/4K3"], "a king is missing"),
+    (["--target", "empty"], "'empty' is not a legal placement: the board is empty"),
     (["--from", "QQ2k3/8/8/8/8/8/8/4K3"], "the set has 1"),
     (["--from", "{bad}"], "move 2... Qxh9 does not parse"),
     (["--from", "{missing}"], "cannot read"),
 ])
 def test_bad_from_exits_2_and_writes_nothing(tmp_path: Path, args: list[str], words: str) -> None:
-    """An illegal --from FEN, a PGN with a bad move, a missing file: exit 2, the message names it, no folder."""
+    """An illegal --from FEN, a PGN with a bad move, a missing file, an empty board as the target of a scatter
+    (nothing to set up): exit 2, the message names it, no folder."""
     bad = tmp_path / "bad.pgn"
     bad.write_text("1. e4 e5 2. Nf3 Qxh9 *")
     args = [a.replace("{bad}", str(bad)).replace("{missing}", str(tmp_path / "nope.pgn")) for a in args]
@@ -140,6 +143,22 @@ def test_bad_from_exits_2_and_writes_nothing(tmp_path: Path, args: list[str], wo
     assert r.returncode == 2, r.stderr
     assert words in r.stderr
     assert not out.exists()
+
+
+def test_named_and_empty_placements() -> None:
+    """'start' and 'empty' name placements; the empty board is a start (every piece in storage) or, from a start
+    position, a target (every piece into storage), never the target of a scatter."""
+    assert chess.parse_target("start") == chess.parse_target(chess.START_FEN)
+    assert chess.parse_target("Empty", allow_empty=True) == chess.parse_target("8/8/8/8/8/8/8/8 w - - 0 1",
+                                                                               allow_empty=True) == {}
+    with pytest.raises(ValueError, match="target_fen: 'empty' is not a legal placement: the board is empty"):
+        chess.Config(target_fen="empty")
+    spec = _spec("empty")
+    assert len(spec.objects) == 32 and all(o.pos[2] == 0.0 for o in spec.objects)  # all in storage
+    assert task_of(spec).needed_moves() == 32
+    spec = _spec("start", target="empty")
+    assert all(s.keep_empty for s in spec.slots[:64]) and not any(s.fill for s in spec.slots)
+    assert task_of(spec).needed_moves() == 32
 
 
 SCHOLAR = '[Event "Scholar\'s mate"]\n\n1. e4 e5 2. Bc4 Nc6 3. Qh5 Nf6 4. Qxf7# 1-0\n'
@@ -175,6 +194,18 @@ def test_reset_after_a_short_game(tmp_path: Path) -> None:
     fs = doc["final_state"]
     assert code == 0 and fs["correct"], fs["problems"]
     assert fs["ground_truth"] == chess.START_FEN
+    assert len([o for o in doc["objects"] if o["slot"] is not None]) == 32
+
+
+@pytest.mark.slow
+def test_clear_the_board_into_storage(tmp_path: Path) -> None:
+    """From the start position to the empty board: all 32 pieces end in storage, by perception and by ground
+    truth."""
+    code, doc = _demo(tmp_path, "--from", "start", "--target", "empty", "--seed", "3")
+    fs = doc["final_state"]
+    assert code == 0 and fs["correct"], fs["problems"]
+    assert fs["perceived"] == fs["ground_truth"] == "8/8/8/8/8/8/8/8"
+    assert sum(m["outcome"] == "placed" for m in doc["moves"]) == 32
     assert len([o for o in doc["objects"] if o["slot"] is not None]) == 32
 
 

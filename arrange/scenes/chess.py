@@ -30,6 +30,8 @@ if TYPE_CHECKING:
     from arrange.runs import DemoConfig
 
 START_FEN = pychess.STARTING_BOARD_FEN  # "rnbqkbnr/pppppppp/8/8/8/8/PPPPPPPP/RNBQKBNR"
+EMPTY_FEN = "8/8/8/8/8/8/8/8"
+NAMED_PLACEMENTS = {"start": START_FEN, "empty": EMPTY_FEN}  # names a placement may be given by
 SET_COUNTS = {"k": 1, "q": 1, "r": 2, "b": 2, "n": 2, "p": 8}  # pieces per side in our set
 PIECE_ORDER = ("k", "q", "r", "b", "n", "p")
 BOARD_HALF = 4 * K.SQUARE  # the board spans +-0.2 m in y
@@ -73,30 +75,37 @@ class Config:
         check_range(c, "y_min", self.y_min, BOARD_HALF, 0.8)
         check_range(c, "board_clearance", self.board_clearance, 0.0, 0.1)
         check_range(c, "min_dist", self.min_dist, 0.04, 0.2)
-        parse_target(self.target_fen)  # raises ValueError naming the FEN
+        parse_target(self.target_fen, allow_empty=bool(self.from_fen))  # raises ValueError naming the FEN
         if self.from_fen:
-            parse_target(self.from_fen, "from_fen")
+            parse_target(self.from_fen, "from_fen", allow_empty=True)
 
 
-def parse_target(fen: str, field: str = "target_fen") -> dict[str, str]:
-    """The {square name: piece type} of a FEN (full FEN or its placement field); `field` names it in errors.
+def parse_target(fen: str, field: str = "target_fen", allow_empty: bool = False) -> dict[str, str]:
+    """The {square name: piece type} of a FEN (full FEN or its placement field, or a name of
+    `NAMED_PLACEMENTS`: "start", "empty"); `field` names it in errors.
 
     The placement must be legal for White or Black to move, and use no more pieces of a kind
-    than the set has (1 king, 1 queen, 2 rooks, 2 bishops, 2 knights, 8 pawns per side).
+    than the set has (1 king, 1 queen, 2 rooks, 2 bishops, 2 knights, 8 pawns per side). With `allow_empty`
+    the empty board is accepted too (a rearrangement may start or end with every piece in storage).
     """
     if not isinstance(fen, str) or not fen.strip():
         raise ValueError(f"{field}: expected a FEN string, got {fen!r}")
-    fields = fen.strip().split()
+    text = NAMED_PLACEMENTS.get(fen.strip().lower(), fen.strip())
+    fields = text.split()
     try:
-        boards = [pychess.Board(fen.strip())] if len(fields) > 1 else [
+        boards = [pychess.Board(text)] if len(fields) > 1 else [
             pychess.Board(f"{fields[0]} {side} - - 0 1") for side in ("w", "b")
         ]
     except ValueError as e:
         raise ValueError(f"{field}: {fen!r} is not a FEN: {e}") from None
+    if allow_empty and not boards[0].piece_map():
+        return {}
     statuses = [b.status() for b in boards]
     if all(s != pychess.STATUS_VALID for s in statuses):
         bad = min(statuses, key=lambda s: bin(int(s)).count("1"))
         why = ", ".join(text for flag, text in _STATUS_NAMES.items() if bad & flag) or f"status {int(bad)}"
+        if bad & pychess.STATUS_EMPTY_BOARD:
+            why += " (an empty board may be the start of a rearrangement, or its target from a start position)"
         raise ValueError(f"{field}: {fen!r} is not a legal placement: {why}")
     board = boards[0]
     target: dict[str, str] = {}
@@ -228,8 +237,8 @@ def storage_plan(start: dict[str, str]) -> list[tuple[str, Slot]]:
 
 
 def _sample_from_position(rng: np.random.Generator, cfg: Config) -> SceneSpec:
-    start = parse_target(cfg.from_fen, "from_fen")
-    target = parse_target(cfg.target_fen)
+    start = parse_target(cfg.from_fen, "from_fen", allow_empty=True)
+    target = parse_target(cfg.target_fen, allow_empty=True)
     kinds = dict(K.CHESS_KINDS)
     placed = [(t, BOARD.center(sq)) for sq, t in start.items()]
     placed += [(t, spot.pos) for t, spot in storage_plan(start)]
