@@ -367,7 +367,7 @@ def _state_word(ok: bool) -> str:
 def summary(result: object, folder: Path, wall: float) -> str:
     """The one-screen summary of a demo run."""
     from arrange.record import combined, stop_reason
-    from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult
+    from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult, nothing_to_move
     from arrange.scenes import task_of
 
     assert isinstance(result, DemoResult)
@@ -397,7 +397,9 @@ def summary(result: object, folder: Path, wall: float) -> str:
                      f"ground truth: {_state_word(v.ground_truth.correct)})")
         for p in list(v.perceived.problems)[:5]:
             lines.append(f"                   - {p}")
-    if result.error:
+    if nothing_to_move(result):
+        lines.append("  nothing to move  the first reading found every object where the target wants it")
+    elif result.error:
         lines.append(f"  stopped early    {result.error}")
     t = result.timings
     split = ", ".join(f"{k} {t[k]:.1f}" for k in ("render", "perceive", "solve", "execute", "frames") if k in t)

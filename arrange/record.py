@@ -23,7 +23,7 @@ import numpy as np
 
 from arrange.camera import CameraSpec
 from arrange.problem import Item, Placeholder, Problem, dumps, write_text_atomic
-from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult
+from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult, nothing_to_move
 from arrange.scenes import task_of
 from arrange.scenes.rig import presentation_camera
 from arrange.sim.camera import render
@@ -379,7 +379,9 @@ def report_md(result: DemoResult, doc: dict[str, Any], files: list[str]) -> str:
         lines.append(f"**Final state {'correct' if fs['correct'] else 'NOT correct'}** "
                      f"(perception: {'yes' if fs['perceived_correct'] else 'no'}, "
                      f"ground truth: {'yes' if fs['ground_truth_correct'] else 'no'}).")
-    if result.error:
+    if nothing_to_move(result):
+        lines += ["", "Nothing to move: the first reading found every object where the target wants it."]
+    elif result.error:
         lines += ["", f"Stopped early: {result.error}"]
     for w in doc.get("warnings", []):
         lines += ["", f"Went on despite: {w}"]

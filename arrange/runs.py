@@ -209,3 +209,8 @@ class DemoResult:
     def main_rounds(self) -> tuple[RoundRecord, ...]:
         """The rounds of the main tour (round 0 of each belt stop), without repairs."""
         return tuple(r for r in self.rounds if r.round == 0)
+
+
+def nothing_to_move(result: DemoResult) -> bool:
+    """The first reading already showed the target (the run's `error` says so, no move was made)."""
+    return result.error.startswith("NothingToMove:") and not result.moves

@@ -197,6 +197,18 @@ def test_reset_after_a_short_game(tmp_path: Path) -> None:
     assert len([o for o in doc["objects"] if o["slot"] is not None]) == 32
 
 
+def test_a_board_already_in_its_target_has_nothing_to_move(tmp_path: Path) -> None:
+    """--from the target itself: no move, exit 0, correct by both readings, and the summary and report.md say
+    there was nothing to move rather than that the run stopped early."""
+    r = subprocess.run([sys.executable, "-m", "arrange.cli", "chess", "--from", "start", "--out", str(tmp_path),
+                        "--quiet"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "nothing to move  the first reading found every object where the target wants it" in r.stdout
+    assert "stopped early" not in r.stdout
+    md = (tmp_path / "report.md").read_text()
+    assert "Nothing to move:" in md and "Stopped early" not in md
+
+
 @pytest.mark.slow
 def test_clear_the_board_into_storage(tmp_path: Path) -> None:
     """From the start position to the empty board: all 32 pieces end in storage, by perception and by ground
