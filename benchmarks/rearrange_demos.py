@@ -5,7 +5,8 @@
 Every game of data/rearrange/games (PGN, replayed with the `chess` package) is run in both directions -- reset
 (`arrange chess --from GAME.pgn`: the final position on the board, the captured pieces in storage, to the start)
 and set-up (`--from` the start `--target` the final position: the surplus pieces end in storage) -- with each
-seed, and `arrange pack --resort 3` with each re-sort seed. Per run: correct (perception and ground truth), wall
+seed; the start set up from storage (`--from empty`) and put away into it (`--from start --target empty`) with
+each seed; and `arrange pack --resort 3` with each re-sort seed. Per run: correct (perception and ground truth), wall
 time, moves placed, tour cost against the greedy baseline, buffer moves (moves of an object that moves again
 later), and the arm's simulated time against the time the tour predicts ((legs + moves x pick_cost) at the
 calibrated speed, see benchmarks/pick_cost.md). Writes benchmarks/rearrange_demos.md (and .json).
@@ -31,7 +32,7 @@ sys.path.insert(0, str(REPO))
 
 from arrange import datasets  # noqa: E402
 from arrange.problem import write_text_atomic  # noqa: E402
-from arrange.scenes.chess import START_FEN, position_of_pgn  # noqa: E402
+from arrange.scenes.chess import EMPTY_FEN, START_FEN, position_of_pgn  # noqa: E402
 from arrange.scenes.rig import (  # noqa: E402
     BOARD_PICK_COST,
     BOARD_SECONDS_PER_M,
@@ -92,8 +93,12 @@ def _one(job: tuple[str, str, int, dict[str, object]]) -> Run:
                r.error)
 
 
+DIRECTIONS = ("reset", "set-up", "storage")
+GAME_RUNS = ("reset", "set-up")  # name endings of the runs from a game's position
+
+
 def jobs(seeds: int, resort_seeds: int, games: int | None,
-         kinds: tuple[str, ...] = ("reset", "set-up")) -> list[tuple[str, str, int, dict[str, object]]]:
+         kinds: tuple[str, ...] = DIRECTIONS) -> list[tuple[str, str, int, dict[str, object]]]:
     files = sorted(datasets.path("rearrange", "games").glob("*.pgn"))[:games]
     out: list[tuple[str, str, int, dict[str, object]]] = []
     for f in files:
@@ -103,6 +108,10 @@ def jobs(seeds: int, resort_seeds: int, games: int | None,
                 out.append((f"{f.stem} reset", "chess", s, {"from_position": final, "target": START_FEN}))
             if "set-up" in kinds:
                 out.append((f"{f.stem} set-up", "chess", s, {"from_position": START_FEN, "target": final}))
+    if "storage" in kinds:
+        for s in range(seeds):
+            out.append(("start from storage", "chess", s, {"from_position": EMPTY_FEN, "target": START_FEN}))
+            out.append(("start into storage", "chess", s, {"from_position": START_FEN, "target": "empty"}))
     for s in range(resort_seeds):
         out.append(("pack resort 3", "pack", s, {"resort": 3}))
     return out
@@ -110,18 +119,24 @@ def jobs(seeds: int, resort_seeds: int, games: int | None,
 
 def table(runs: list[Run], wall: float, workers: int) -> str:
     chess = [r for r in runs if r.demo == "chess"]
+    games = [r for r in chess if r.name.endswith(GAME_RUNS)]
     pack = [r for r in runs if r.demo == "pack"]
     lines = ["# Rearrangement demos: real games' positions and re-sorted trays, end to end", "",
-             f"Chess: {len({r.name.split()[0] for r in chess})} games (data/rearrange/games), reset to the start and "
+             f"Chess: {len({r.name.split()[0] for r in games})} games (data/rearrange/games), reset to the start and "
              "set up from the start, each with seeds "
-             f"{sorted({r.seed for r in chess})}; pack: `--resort 3`, seeds {sorted({r.seed for r in pack})}. "
+             f"{sorted({r.seed for r in games})}; the start set up from storage (an empty board) and put away into "
+             f"it, seeds {sorted({r.seed for r in chess if r not in games})}; pack: `--resort 3`, seeds "
+             f"{sorted({r.seed for r in pack})}. "
              f"pick_cost {BOARD_PICK_COST} m on the board (benchmarks/pick_cost_board.md), {TRAY_PICK_COST} m in the "
              "tray (benchmarks/pick_cost_tray.md), solver `mip` with the demos' limits per solve: "
              f"{DEMO_NODE_LIMIT} branch-and-bound nodes per phase (a plan that limit stops is the same on every "
              f"run), {DEMO_TIME_LIMIT:g} s as a cap. "
              f"{workers} runs at a time on 2 shared cores, so wall times include waiting for the other run.", ""]
     for label, group in (("chess reset", [r for r in chess if r.name.endswith("reset")]),
-                         ("chess set-up", [r for r in chess if r.name.endswith("set-up")]), ("pack resort 3", pack)):
+                         ("chess set-up", [r for r in chess if r.name.endswith("set-up")]),
+                         ("chess start from storage", [r for r in chess if r.name.endswith("from storage")]),
+                         ("chess start into storage", [r for r in chess if r.name.endswith("into storage")]),
+                         ("pack resort 3", pack)):
         if not group:
             continue
         walls = [r.wall for r in group]
@@ -168,8 +183,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resort-seeds", type=int, default=10, help="pack --resort 3 seeds (default 10)")
     ap.add_argument("--games", type=int, default=None, help="only the first N games")
     ap.add_argument("--workers", type=int, default=2, help="runs at a time (default 2)")
-    ap.add_argument("--directions", nargs="+", choices=("reset", "set-up"), default=["reset", "set-up"],
-                    help="which chess runs (default both)")
+    ap.add_argument("--directions", nargs="+", choices=DIRECTIONS, default=list(DIRECTIONS),
+                    help="which chess runs: from a game's position (reset), to it (set-up), from and into storage "
+                         "(storage); default all")
     ap.add_argument("--out", default=str(REPO / "benchmarks" / "rearrange_demos.md"))
     args = ap.parse_args(argv)
     todo = jobs(args.seeds, args.resort_seeds, args.games, tuple(args.directions))
