@@ -90,10 +90,10 @@ def parse_target(fen: str, field: str = "target_fen", allow_empty: bool = False)
     """
     if not isinstance(fen, str) or not fen.strip():
         raise ValueError(f"{field}: expected a FEN string, got {fen!r}")
-    text = NAMED_PLACEMENTS.get(fen.strip().lower(), fen.strip())
-    fields = text.split()
+    given = NAMED_PLACEMENTS.get(fen.strip().lower(), fen.strip())
+    fields = given.split()
     try:
-        boards = [pychess.Board(text)] if len(fields) > 1 else [
+        boards = [pychess.Board(given)] if len(fields) > 1 else [
             pychess.Board(f"{fields[0]} {side} - - 0 1") for side in ("w", "b")
         ]
     except ValueError as e:
