@@ -221,10 +221,13 @@ def _demo_config(args: argparse.Namespace) -> DemoConfig:
                              "repair_rounds": args.repair_rounds,
                              "noise": args.noise, "frames": args.frames, "faults": args.faults}
     if args.command == "chess":
-        if args.target is not None:
-            kw["target"] = args.target
         if args.from_position is not None:
             kw["from_position"] = _position(args.from_position)
+        if args.target is not None:
+            from arrange.scenes.chess import parse_target
+
+            parse_target(args.target, "--target", allow_empty=args.from_position is not None)  # names the flag
+            kw["target"] = args.target
         kw["scatter_all"] = args.scatter_all
     else:
         kw["n_classes"], kw["n_objects"] = args.classes, args.objects

@@ -90,7 +90,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.mark.parametrize("args,words", [
-    (("chess", "--target", "rnbqkbnr/pppppppp/8/8/8/8/PPPPPPPP/RNBQKBN"), "target_fen"),
+    (("chess", "--target", "rnbqkbnr/pppppppp/8/8/8/8/PPPPPPPP/RNBQKBN"), "--target: 'rnbqkbnr/pppppppp/8/8/8/8/PP"),
     (("chess", "--target", "QQQ1k3/8/8/8/8/8/8/4K3"), "the set has 1"),
     (("pack", "--objects", "40"), "n_objects"),
     (("chess", "--node-limit", "0"), "--node-limit: expected a positive integer, got '0'"),

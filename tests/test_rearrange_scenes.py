@@ -126,7 +126,7 @@ def test_resorted_tray_has_misplaced_objects_and_a_staging_cell() -> None:
 @pytest.mark.parametrize("args,words", [
     (["--from", "4k2P/8/8/8/8/8/8/4K3"], "--from: '4k2P/8/8/8/8/8/8/4K3' is not a legal placement: pawns on"),
     (["--from", "8/8/8/8/8/8/8/4K3"], "a king is missing"),
-    (["--target", "empty"], "'empty' is not a legal placement: the board is empty"),
+    (["--target", "empty"], "--target: 'empty' is not a legal placement: the board is empty"),
     (["--from", "QQ2k3/8/8/8/8/8/8/4K3"], "the set has 1"),
     (["--from", "{bad}"], "move 2... Qxh9 does not parse"),
     (["--from", "{missing}"], "cannot read"),
