@@ -26,6 +26,7 @@ OVERLAP_TOL = 2e-4  # m: a knocked object reaching this far into another body wo
 SLIP_AFTER_STEPS = 40  # physics steps into the carry before the fingers open
 SLIP_OPEN_STEPS = 60  # how long they stay open (the object falls) before they close on nothing
 LIMBO = (0.0, 4.0, -1.0)  # where a stolen object goes: off the table, out of every camera's view
+ASIDE = (LIMBO[0] + 1.0, LIMBO[1], 5.0)  # where a knocked object waits while its new spot is looked for
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,7 @@ class Injector:
         others = [(body_base_pose(self.world, b)[0], radius[b]) for _, _, b in objs if b != body]
         c = self.world.client
         held = pb.getBasePositionAndOrientation(body, physicsClientId=c), pb.getBaseVelocity(body, physicsClientId=c)
-        reset_object(self.world, body, (LIMBO[0] + 1.0, LIMBO[1], 5.0))  # out of the way of the ray
+        reset_object(self.world, body, ASIDE)  # out of the way of the rays
         for _ in range(KNOCK_TRIES):
             d = float(self.rng.uniform(*KNOCK_RANGE))
             a = float(self.rng.uniform(-math.pi, math.pi))
@@ -105,7 +106,7 @@ class Injector:
                 continue  # off the table, on an edge or a wall: it would not stand
             reset_object(self.world, body, (x, y, z + 0.0005), yaw)
             if self._overlaps(body):  # the rays passed either side of a thin wall: it would stand inside it
-                reset_object(self.world, body, (LIMBO[0] + 1.0, LIMBO[1], 5.0))
+                reset_object(self.world, body, ASIDE)
                 continue
             self._record(f, moves, k, t, pos, (x, y, z), f"pushed {100 * d:.1f} cm")
             return
