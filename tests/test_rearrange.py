@@ -462,13 +462,16 @@ def test_node_limit_caps_the_classic_branch_and_cut_too(data_dir: Path):
 
 def test_time_limit_holds_on_a_large_full_model(data_dir: Path):
     """The demo's 32-piece set-up as it perceived it: HiGHS's analytic centre at the full model's root ignored
-    the time limit (72-84 s on a 20 s limit); with it off the solve ends within a few seconds of its limit."""
+    the time limit (72-84 s on a 20 s limit); with it off the solve ends within a few seconds of its limit. (Its
+    proof takes about 6 s on 2 shared cores; a faster machine may prove it within the limit.)"""
     p = load(data_dir / "rearrange" / "perceived" / "lasker_thomas_1912_setup_seed1.json")
     t = time.perf_counter()
-    sol = solve(p, SolveParams(method="mip", time_limit=12.0))
+    sol = solve(p, SolveParams(method="mip", time_limit=3.0))
     took = time.perf_counter() - t
-    assert sol.status == "feasible" and check(p, sol.tour).feasible
-    assert took < 12.0 + 10.0, f"a 12 s solve took {took:.1f} s"
+    assert sol.status in ("feasible", "optimal") and check(p, sol.tour).feasible
+    if sol.status == "feasible":
+        assert "time limit" in sol.message and sol.bound < sol.cost
+    assert took < 3.0 + 10.0, f"a 3 s solve took {took:.1f} s"
 
 
 def test_stopped_before_any_lp_still_has_a_finite_bound():

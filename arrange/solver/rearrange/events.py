@@ -281,14 +281,21 @@ class EventModel:
 
     def order_rows(self, first_col: int) -> tuple[list[list[int]], list[list[float]], np.ndarray, np.ndarray]:
         """Position rows over columns u (one per node, from `first_col`): u_w >= u_v + 1 on every used arc and
-        u_Y >= u_X + 1 for every precedence pair when both are visited (big-M form, M = nodes + 1)."""
+        u_Y >= u_X + 1 for every precedence pair when both are visited (big-M form, M = nodes + 1). An arc's row
+        is lifted by its reverse arc where there is one, u_w - u_v >= 1 - M (1 - x_vw) + (M - 2) x_wv
+        (Desrochers and Laporte, Oper. Res. Lett. 10(1), 1991): the same integer plans, a tighter LP."""
         big = float(self.n_nodes + 1)
         idx: list[list[int]] = []
         val: list[list[float]] = []
         lo: list[float] = []
         for k, (a, b) in enumerate(zip(self.tail.tolist(), self.head.tolist(), strict=True)):
-            idx.append([first_col + b, first_col + a, k])
-            val.append([1.0, -1.0, -big])
+            back = self.arc_index.get((b, a))
+            if back is None:
+                idx.append([first_col + b, first_col + a, k])
+                val.append([1.0, -1.0, -big])
+            else:  # lifted by the reverse arc: when w -> v is used, u_v = u_w + 1 exactly
+                idx.append([first_col + b, first_col + a, k, back])
+                val.append([1.0, -1.0, -big, 2.0 - big])
             lo.append(1.0 - big)
         na = self.n_arcs
         for a, b, mode in self.pairs.tolist():

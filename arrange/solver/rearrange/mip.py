@@ -1,6 +1,6 @@
 """Exact solve of the event-routing model (`events.EventModel`) with HiGHS: LP cut rounds, reduced-cost fixing
-against the incumbent (the fixed arcs leave the HiGHS model), then MIP solves; cuts violated by an integer
-answer are added and the MIP solved again.
+against the incumbent (the fixed arcs leave the HiGHS model), the cuts the root LP holds with slack dropped,
+then MIP solves; cuts violated by an integer answer are added and the MIP solved again.
 
 highspy has no working lazy-constraint callback, so order and subtour cuts are found on each answer by max
 flow and the model is solved again, restarting from the best tour known. Every tour's cost is recomputed
@@ -75,6 +75,27 @@ class _Solver:
             oi, ov, olo, ohi = model.order_rows(self.n_cols)
             self.mtz_rows = h.getNumRow()  # the first of the arcs' position rows, one per arc in arc order
             self._add(oi, ov, olo, ohi)
+        self.first_cut_row = h.getNumRow()
+
+    def purge_slack(self, tol: float = 1e-6) -> int:
+        """Delete the cut rows that the current LP answer holds with slack; returns how many. Subtour and order
+        cuts each cross hundreds of arcs (a million nonzeros on a 32-piece board after 60 rounds) and only the
+        tight ones make the bound; the model stays complete without them (the position rows)."""
+        h = self.h
+        n = h.getNumRow()
+        act = np.asarray(h.getSolution().row_value)
+        if n <= self.first_cut_row or len(act) != n:
+            return 0
+        lp = h.getLp()
+        lo = np.asarray(lp.row_lower_)[self.first_cut_row:]
+        hi = np.asarray(lp.row_upper_)[self.first_cut_row:]
+        act = act[self.first_cut_row:]
+        slack = np.minimum(np.where(lo > -highspy.kHighsInf, act - lo, np.inf),
+                           np.where(hi < highspy.kHighsInf, hi - act, np.inf))
+        rows = (self.first_cut_row + np.flatnonzero(slack > tol)).astype(np.int32)
+        if len(rows):
+            h.deleteRows(len(rows), rows)
+        return len(rows)
 
     def _add(self, idx: list[list[int]], val: list[list[float]], lo: np.ndarray, hi: np.ndarray) -> None:
         if not idx:
@@ -174,10 +195,12 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
     bound = -math.inf
     lp_value = -math.inf
     t0 = time.perf_counter()
+    pending = False  # cuts added since the last LP solve
     for _ in range(max_lp_rounds):
         if not time_left(h, deadline):
             break
         h.run()
+        pending = False
         st = h.getModelStatus()
         if st == MS.kInfeasible:
             stats["lp_rounds"] += 1
@@ -194,15 +217,26 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         if not cuts:
             break
         s.add_cuts(cuts)
+        pending = True
+    if pending and time_left(h, deadline):
+        # the round limit ended the loop with that round's cuts added: solve once more, so that the reduced
+        # costs and the tight rows below are those of the LP with every cut
+        h.run()
+        if h.getModelStatus() == MS.kOptimal:
+            lp_value = float(h.getInfo().objective_function_value)
+            bound = max(bound, lp_value)
     stats["lp_seconds"] = time.perf_counter() - t0
     stats["root_bound"] = bound
-    if best_x is not None and h.getModelStatus() == MS.kOptimal and stats["lp_rounds"] > 0:
-        rc = np.asarray(h.getSolution().col_dual)[: model.n_arcs]
-        off = np.flatnonzero(rc > (best_cost - lp_value) + 1e-7 * max(1.0, abs(best_cost)))
-        off = off[best_x[off] < 0.5]
+    if h.getModelStatus() == MS.kOptimal and stats["lp_rounds"] > 0:
+        off = np.zeros(0, dtype=np.int64)
+        if best_x is not None:
+            rc = np.asarray(h.getSolution().col_dual)[: model.n_arcs]
+            off = np.flatnonzero(rc > (best_cost - lp_value) + 1e-7 * max(1.0, abs(best_cost)))
+            off = off[best_x[off] < 0.5]
+            stats["fixed_arcs"] = float(len(off))
+        stats["purged_cuts"] = float(s.purge_slack())
         if len(off):
             s.drop_arcs(off)
-        stats["fixed_arcs"] = float(len(off))
     n_int = s.model_cols_kept()  # the arcs left and the visits, the first columns of h
     h.changeColsIntegrality(n_int, np.arange(n_int, dtype=np.int32), np.full(n_int, highspy.HighsVarType.kInteger))
     message = ""
