@@ -315,6 +315,30 @@ def test_mip_starts_from_the_best_direct_plan():
     assert sol.bound <= sol.cost + 1e-9
 
 
+def test_direct_plans_are_cleared_once_their_bound_passes_the_plan_known():
+    """King and queen swap squares, the other 30 pieces stay in storage: every plan passes a piece through a
+    buffer. The direct model (each piece moves once) has no plan but a fractional LP; its search stops once the
+    LP bound passes the start plan's cost instead of branching to the node limit, and the answer is proven."""
+    from arrange.scenes.chess_rearrange import rearrangement_problem
+    from arrange.solver.rearrange import start_plan
+    from arrange.solver.rearrange.events import EventModel
+    from arrange.solver.rearrange.layout import Layout
+    from arrange.solver.rearrange.mip import solve_events
+
+    p = rearrangement_problem({"a8": "bk", "d1": "wq", "e1": "wk"}, {"a8": "bk", "d1": "wk", "e1": "wq"},
+                              2.0, "swap").problem
+    lay = Layout(p)
+    start = start_plan(lay, None)
+    assert start is not None
+    best = check(p, start).cost
+    direct = solve_events(EventModel(lay, 0), SolveParams(method="mip"), start, None, max_nodes=300, cutoff=best)
+    assert direct.cleared and direct.tour is None and direct.bound >= best - 1e-9
+    assert direct.stats["mip_solves"] == 0
+    sol = solve(p, SolveParams(method="mip", node_limit=300))
+    assert sol.status == "optimal" and len(sol.tour) == 3 and sol.stats.counts["direct_cleared"] == 1.0
+    assert check(p, sol.tour).feasible and abs(sol.bound - sol.cost) <= 1e-9 * sol.cost
+
+
 def test_arcs_fixed_for_good_leave_the_highs_model_and_cuts_still_land():
     """Arcs fixed at 0 by reduced costs are deleted from HiGHS with their position rows; a cut added after that
     keeps its coefficients on the arcs left, and the solution maps back with the dropped arcs at 0."""

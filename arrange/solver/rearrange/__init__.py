@@ -189,10 +189,14 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
     cleared = closes(best, pass_bound, params.rel_gap) if math.isfinite(best) else math.isinf(pass_bound)
     if k == 0 or cleared:
         res = solve_events(EventModel(layout, 0) if k > 0 else full, params, start, deadline,
-                           max_nodes=params.node_limit)
+                           max_nodes=params.node_limit, cutoff=best)
         stats.update(res.stats)
         stats["passing_cleared"] = float(k > 0)
         stats["direct_proven"] = float(res.proven)
+        if res.cleared and res.tour is None and start is not None:
+            # the start plan passes an item through a buffer, and neither kind of plan beats it
+            return _Answer(start, "optimal", min(res.bound, pass_bound, best),
+                           f"optimal over plans in which {scope}", stats)
         if res.infeasible:
             if math.isinf(pass_bound):
                 return _Answer(None, "infeasible", math.inf, f"no plan in which {scope}", stats)
@@ -208,8 +212,9 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
         start = res.tour if res.tour is not None and res.cost < best - 1e-9 else start
     else:
         direct = solve_events(EventModel(layout, 0), params, start, _share(deadline, DIRECT_SHARE),
-                              max_nodes=params.node_limit)
+                              max_nodes=params.node_limit, cutoff=best)
         stats["direct_proven"] = float(direct.proven)
+        stats["direct_cleared"] = float(direct.cleared)
         direct_bound = math.inf if direct.infeasible else direct.bound
         if direct.tour is not None and direct.cost < best - 1e-9:
             start = direct.tour

@@ -41,6 +41,10 @@ class EventResult:
     infeasible: bool = False
     message: str = ""
     stats: dict[str, float] = field(default_factory=dict)
+    cleared: bool = False  # stopped at the cutoff: no plan of the model is cheaper than the one known outside it
+
+
+CLEARED = "no plan of this model is cheaper than the plan known (its bound reached that plan's cost)"
 
 
 class _Solver:
@@ -164,19 +168,23 @@ def _lp_cuts(model: EventModel, x: np.ndarray) -> list:
 def solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
                  extra_rows: list[tuple[list[int], list[float], float, float]] | None = None,
                  max_lp_rounds: int = 60, max_mip_rounds: int = 200, mtz: bool = True,
-                 max_nodes: int | None = None) -> EventResult:
+                 max_nodes: int | None = None, cutoff: float = math.inf) -> EventResult:
     """Solve the model to proven optimality, or until `deadline` (a `time.perf_counter()` value) or until
-    HiGHS has searched `max_nodes` branch-and-bound nodes over all its runs (a limit of work, not of time)."""
+    HiGHS has searched `max_nodes` branch-and-bound nodes over all its runs (a limit of work, not of time).
+    `cutoff`: the cost of a plan known outside the model; once the bound reaches it the solve stops, since no
+    plan of the model is cheaper (`EventResult.cleared`)."""
     s = _Solver(model, params, extra_rows, mtz)
     unwatch = interrupt_at(s.h, deadline)
     try:
-        return _solve_events(model, params, incumbent, deadline, s, max_lp_rounds, max_mip_rounds, max_nodes)
+        return _solve_events(model, params, incumbent, deadline, s, max_lp_rounds, max_mip_rounds, max_nodes,
+                             cutoff)
     finally:
         unwatch()
 
 
 def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
-                  s: _Solver, max_lp_rounds: int, max_mip_rounds: int, max_nodes: int | None) -> EventResult:
+                  s: _Solver, max_lp_rounds: int, max_mip_rounds: int, max_nodes: int | None,
+                  cutoff: float) -> EventResult:
     problem = model.layout.problem
     stats = {"arcs": float(model.n_arcs), "nodes": float(model.n_nodes), "cuts": 0.0, "lp_rounds": 0.0,
              "mip_solves": 0.0, "mip_nodes": 0.0}
@@ -213,6 +221,12 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         x_lp = s.values()
         lp_value = float(h.getInfo().objective_function_value)
         bound = max(bound, lp_value)
+        if (math.isfinite(cutoff) and closes(cutoff, bound, params.rel_gap)
+                and not (best_x is not None and best_cost < cutoff)):
+            stats["lp_seconds"] = time.perf_counter() - t0
+            stats["cuts"] = float(s.cuts)
+            return EventResult(best_tour, best_cost, bound, best_x is not None and closes(best_cost, bound,
+                               params.rel_gap), message=CLEARED, stats=stats, cleared=True)
         cuts = _lp_cuts(model, x_lp)
         if not cuts:
             break
