@@ -229,119 +229,156 @@ def _held(gap: float, st: PickPlace, prm: ExecuteParams) -> bool:
     return gap > max(prm.min_hold_gap, prm.hold_fraction * st.grasp_width)
 
 
+class _Step:
+    """One pick-and-place under way: its motions tallied, the grip's closing direction, the grasp attempts so far
+    and the finger gaps measured at grip, lift and carry, which its log reports."""
+
+    def __init__(self, world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecuteParams) -> None:
+        self.world, self.arm, self.st, self.prm = world, arm, st, prm
+        self.t0, self.s0 = world.sim_time, world.steps
+        self.tally = _Tally()
+        self.grip_z = st.pick[2] + st.grasp_z
+        self.travel = st.travel_z if st.travel_z > 0 else plan.travel_z
+        self.pick_yaw = st.pick_yaw
+        # closing directions to try where the arm's reach is in question: a flat-faced object's and a quarter turn
+        # from it (the retries' other grip), six for a round one
+        self.turns = (0.0, 0.5 * math.pi) if st.flat_faces else tuple(k * math.pi / 6 for k in range(6))
+        self.attempts = 0
+        self.grip_gap = self.lift_gap = self.carry_gap = 0.0
+
+    def log(self, outcome: Outcome, failure: Failure = Failure.NONE, where: str = "") -> StepLog:
+        msg = "" if failure is Failure.NONE else failure.value + (f" ({where})" if where else "")
+        return StepLog(self.st.index, self.st.item, self.st.placeholder, outcome, self.attempts,
+                       self.world.steps - self.s0, self.world.sim_time - self.t0, self.grip_gap, self.lift_gap,
+                       self.carry_gap, self.tally.ik, failure, msg)
+
+    def line(self, to: tuple[float, float, float], yaw: float | None = None, *, speed: float, settle: bool = True,
+             arc: bool = False) -> MoveResult:
+        """A tallied straight-line move of the tool (`Arm.move_line`)."""
+        return self.tally.add(self.arm.move_line(to, yaw, speed=speed, settle=settle, arc=arc))
+
+    def put_back(self, z: float) -> None:
+        """Carry the held object back above its pick point at tool height z, lower it there and let go."""
+        px, py, _ = self.st.pick
+        prm = self.prm
+        self.line((px, py, z), self.pick_yaw, speed=prm.transit_speed, settle=False, arc=True)
+        self.line((px, py, self.grip_z + prm.place_gap), speed=prm.place_speed)
+        self.arm.grip(self.st.release_width, min_steps=prm.release_settle_steps)
+        self.line((px, py, self.travel), speed=prm.retreat_speed, settle=False)
+
+
 def _run_step(world: World, arm: Arm, plan: Plan, st: PickPlace, prm: ExecuteParams,
               watch: StepWatch | None = None) -> StepLog:
-    t0, s0 = world.sim_time, world.steps
-    tally = _Tally()
-    px, py, pz = st.pick
-    qx, qy, qz = st.place
-    grip_z = pz + st.grasp_z
-    travel = st.travel_z if st.travel_z > 0 else plan.travel_z
-    grip_gap = lift_gap = carry_gap = 0.0
+    """Go above the object, grasp and lift it (retrying), carry it to its slot, lower it and let go."""
+    step = _Step(world, arm, plan, st, prm)
+    failed = _go_above_pick(step) or _grasp(step)
+    if failed is not None:
+        return failed
+    if watch is not None:
+        watch.carrying(st, arm)
+    return _carry_and_place(step)
 
-    def log(outcome: Outcome, attempts: int, failure: Failure = Failure.NONE, where: str = "") -> StepLog:
-        msg = "" if failure is Failure.NONE else failure.value + (f" ({where})" if where else "")
-        return StepLog(st.index, st.item, st.placeholder, outcome, attempts, world.steps - s0,
-                       world.sim_time - t0, grip_gap, lift_gap, carry_gap, tally.ik, failure, msg)
 
-    def put_back(z: float) -> None:
-        """Carry the held object back above its pick point at tool height z, lower it there and let go."""
-        tally.add(arm.move_line((px, py, z), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
-        tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))
-        arm.grip(st.release_width, min_steps=prm.release_settle_steps)
-        tally.add(arm.move_line((px, py, travel), speed=prm.retreat_speed, settle=False))
-
-    # go above the object, opening the fingers on the way
+def _go_above_pick(step: _Step) -> StepLog | None:
+    """Travel above the pick point with the fingers opening; None when there, else the failure's log."""
+    arm, st, prm = step.arm, step.st, step.prm
+    px, py, _ = st.pick
     arm.set_fingers(st.open_width)
-    pick_yaw = st.pick_yaw
-    r = tally.add(arm.move_line((px, py, travel), pick_yaw, speed=prm.transit_speed, settle=False, arc=True))
-    # closing directions to try where the arm's reach is in question: a flat-faced object's and a quarter turn from
-    # it (the retries' other grip), six for a round one
-    turns = (0.0, 0.5 * math.pi) if st.flat_faces else tuple(k * math.pi / 6 for k in range(6))
-    if r.ik_failures:
-        # near the arm's base the line there may leave the reachable postures although its end is reachable
-        # (with this closing direction or the one a quarter turn away): go there in joint space
-        for pick_yaw in (st.pick_yaw, st.pick_yaw + 0.5 * math.pi):
-            ik = arm.ik((px, py, travel), pick_yaw)
-            if ik.ok:
-                arm.move_joints(ik.q)
-                break
-        else:
-            found = _above_in_reach_of(arm, (px, py, grip_z), travel, tuple(st.pick_yaw + t for t in turns))
-            if found is None:
-                return log("ik_failure", 0, Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
-            pick_yaw = found
-    held = False
-    attempts = 0
+    r = step.line((px, py, step.travel), step.pick_yaw, speed=prm.transit_speed, settle=False, arc=True)
+    if not r.ik_failures:
+        return None
+    # near the arm's base the line there may leave the reachable postures although its end is reachable (with
+    # this closing direction or the one a quarter turn away): go there in joint space
+    for yaw in (st.pick_yaw, st.pick_yaw + 0.5 * math.pi):
+        step.pick_yaw = yaw
+        ik = arm.ik((px, py, step.travel), yaw)
+        if ik.ok:
+            arm.move_joints(ik.q)
+            return None
+    found = _above_in_reach_of(arm, (px, py, step.grip_z), step.travel, tuple(st.pick_yaw + t for t in step.turns))
+    if found is None:
+        return step.log("ik_failure", Failure.NO_IK_ABOVE_PICK, f"{st.pick[:2]}")
+    step.pick_yaw = found
+    return None
+
+
+def _grasp(step: _Step) -> StepLog | None:
+    """Down, close, lift, and check by the finger gap that the object came along, up to `max_attempts` times
+    (each retry a quarter turn from the last); None when it is held above its pick point, else the failure's log."""
+    arm, st, prm = step.arm, step.st, step.prm
+    px, py, _ = st.pick
     for attempt in range(prm.max_attempts):
-        attempts = attempt + 1
-        yaw = pick_yaw if attempt == 0 else pick_yaw + (0.5 * math.pi if attempt % 2 else 0.0)
+        step.attempts = attempt + 1
+        yaw = step.pick_yaw if attempt == 0 else step.pick_yaw + (0.5 * math.pi if attempt % 2 else 0.0)
         if attempt:
-            tally.add(arm.move_line((px, py, travel), yaw, speed=prm.approach_speed, settle=False))
+            step.line((px, py, step.travel), yaw, speed=prm.approach_speed, settle=False)
         arm.grip(st.open_width)
         # straight down with the wrist as it is: the hand turned to `yaw` at travel height, and asked for the yaw
         # again the arm may pick its other equivalent (a wrist near its limit) and sweep the open fingers through
         # a half turn among the neighbours on the way down
-        r = tally.add(arm.move_line((px, py, grip_z), speed=prm.approach_speed))
+        r = step.line((px, py, step.grip_z), speed=prm.approach_speed)
         if r.ik_failures:
-            found = _above_in_reach_of(arm, (px, py, grip_z), travel, tuple(yaw + t for t in turns))
+            found = _above_in_reach_of(arm, (px, py, step.grip_z), step.travel, tuple(yaw + t for t in step.turns))
             if found is not None:
-                yaw = pick_yaw = found
-                r = tally.add(arm.move_line((px, py, grip_z), speed=prm.approach_speed))
+                yaw = step.pick_yaw = found
+                r = step.line((px, py, step.grip_z), speed=prm.approach_speed)
         if r.ik_failures:
-            return log("ik_failure", attempts, Failure.NO_IK_GRASP, f"{st.pick[:2]} z={grip_z:.3f}")
-        if not r.reached and arm.tool_pos()[2] > grip_z + prm.obstructed:
-            tally.add(arm.move_line((px, py, travel), speed=prm.approach_speed, settle=False))
-            return log("reached", attempts, Failure.PICK_OBSTRUCTED, f"{st.pick[:2]}")
+            return step.log("ik_failure", Failure.NO_IK_GRASP, f"{st.pick[:2]} z={step.grip_z:.3f}")
+        if not r.reached and arm.tool_pos()[2] > step.grip_z + prm.obstructed:
+            step.line((px, py, step.travel), speed=prm.approach_speed, settle=False)
+            return step.log("reached", Failure.PICK_OBSTRUCTED, f"{st.pick[:2]}")
         # friction anchors stop round objects creeping in the grip; on flat faces they can lock the pads
         g = arm.grip(0.0, min_steps=prm.grip_settle_steps, anchor=not (st.flat_faces and prm.flat_without_anchor))
-        grip_gap = g.gap
-        if not _held(grip_gap, st, prm):
+        step.grip_gap = g.gap
+        if not _held(step.grip_gap, st, prm):
             arm.grip(st.open_width)
             continue
-        r = tally.add(arm.move_line((px, py, travel), speed=prm.approach_speed, settle=False))
-        lift_gap = arm.finger_gap()
-        if _held(lift_gap, st, prm) and lift_gap > grip_gap - prm.slip_tolerance:
-            held = True
-            break
+        step.line((px, py, step.travel), speed=prm.approach_speed, settle=False)
+        step.lift_gap = arm.finger_gap()
+        if _held(step.lift_gap, st, prm) and step.lift_gap > step.grip_gap - prm.slip_tolerance:
+            return None
         # slipped out while lifting: open above the pick point and try again
         arm.grip(st.open_width)
-    if not held:
-        return log("reached", attempts, Failure.GRASP_NOT_HELD)
+    return step.log("reached", Failure.GRASP_NOT_HELD)
 
-    # carry over to the slot and check the object is still between the fingers
-    if watch is not None:
-        watch.carrying(st, arm)
-    r = tally.add(arm.move_line((qx, qy, travel), st.place_yaw, speed=prm.transit_speed, settle=False, arc=True))
-    if r.ik_failures and (above := arm.ik((qx, qy, travel), st.place_yaw)).ok:
+
+def _carry_and_place(step: _Step) -> StepLog:
+    """Carry the held object over its slot checking it is still between the fingers, lower it, let go and
+    retreat; an object that cannot be brought there goes back where it was picked."""
+    arm, st, prm = step.arm, step.st, step.prm
+    px, py, _ = st.pick
+    qx, qy, qz = st.place
+    where = st.slot or f"{st.place[:2]}"
+    r = step.line((qx, qy, step.travel), st.place_yaw, speed=prm.transit_speed, settle=False, arc=True)
+    if r.ik_failures and (above := arm.ik((qx, qy, step.travel), st.place_yaw)).ok:
         # gripped on an elbow branch near the base (see `_above_in_reach_of`) the arc has no IK: joint space
-        r = tally.add(arm.move_joints(above.q))
-    carry_gap = arm.finger_gap()
+        r = step.tally.add(arm.move_joints(above.q))
+    step.carry_gap = arm.finger_gap()
     if r.ik_failures:  # put the object back where it was and report
-        tally.add(arm.move_line((px, py, grip_z + prm.place_gap), speed=prm.place_speed))
+        step.line((px, py, step.grip_z + prm.place_gap), speed=prm.place_speed)
         arm.grip(st.release_width, min_steps=prm.release_settle_steps)
-        tally.add(arm.move_line((px, py, travel), speed=prm.retreat_speed, settle=False))
-        return log("ik_failure", attempts, Failure.NO_IK_CARRY, st.slot or f"{st.place[:2]}")
-    if not _held(carry_gap, st, prm):
+        step.line((px, py, step.travel), speed=prm.retreat_speed, settle=False)
+        return step.log("ik_failure", Failure.NO_IK_CARRY, where)
+    if not _held(step.carry_gap, st, prm):
         arm.grip(st.open_width)
-        return log("dropped", attempts, Failure.DROPPED_CARRYING)
-    r = tally.add(arm.move_line((qx, qy, qz + st.grasp_z + prm.place_gap), speed=prm.place_speed))
+        return step.log("dropped", Failure.DROPPED_CARRYING)
+    r = step.line((qx, qy, qz + st.grasp_z + prm.place_gap), speed=prm.place_speed)
     if r.ik_failures:  # still held above the slot: put it back where it was, so that a repair can retry it
-        put_back(travel)
-        return log("ik_failure", attempts, Failure.NO_IK_PLACE, st.slot or f"{st.place[:2]}")
+        step.put_back(step.travel)
+        return step.log("ik_failure", Failure.NO_IK_PLACE, where)
     if not r.reached and arm.tool_pos()[2] > qz + st.grasp_z + prm.place_gap + prm.obstructed:
-        tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed, settle=False))
-        put_back(travel)
-        return log("reached", attempts, Failure.PLACE_OBSTRUCTED, st.slot or f"{st.place[:2]}")
-    carry_gap = arm.finger_gap()
-    if not _held(carry_gap, st, prm):
+        step.line((qx, qy, step.travel), speed=prm.retreat_speed, settle=False)
+        step.put_back(step.travel)
+        return step.log("reached", Failure.PLACE_OBSTRUCTED, where)
+    step.carry_gap = arm.finger_gap()
+    if not _held(step.carry_gap, st, prm):
         arm.grip(st.release_width)
-        tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed))
-        return log("dropped", attempts, Failure.DROPPED_LOWERING)
-    if not _release(arm, st, prm, tally):
-        return log("grasped", attempts, Failure.RELEASE_STUCK, st.slot)
-    tally.add(arm.move_line((qx, qy, travel), speed=prm.retreat_speed, settle=False))
-    return log("placed", attempts)
+        step.line((qx, qy, step.travel), speed=prm.retreat_speed)
+        return step.log("dropped", Failure.DROPPED_LOWERING)
+    if not _release(arm, st, prm, step.tally):
+        return step.log("grasped", Failure.RELEASE_STUCK, st.slot)
+    step.line((qx, qy, step.travel), speed=prm.retreat_speed, settle=False)
+    return step.log("placed")
 
 
 def _release(arm: Arm, st: PickPlace, prm: ExecuteParams, tally: _Tally) -> bool:
