@@ -339,6 +339,31 @@ def test_direct_plans_are_cleared_once_their_bound_passes_the_plan_known():
     assert check(p, sol.tour).feasible and abs(sol.bound - sol.cost) <= 1e-9 * sol.cost
 
 
+def test_dropping_the_slack_cuts_keeps_the_lp_bound():
+    """The cut rows the root LP holds with slack leave HiGHS; solved again, the LP has the same optimum."""
+    from arrange.scenes.chess_rearrange import START_PLACEMENT, final_placement, rearrangement_problem
+    from arrange.solver.rearrange.events import EventModel
+    from arrange.solver.rearrange.layout import Layout
+    from arrange.solver.rearrange.mip import _lp_cuts, _Solver
+
+    fin = final_placement(path("rearrange", "games", "reti_tartakower_1910.pgn"))
+    model = EventModel(Layout(rearrangement_problem(START_PLACEMENT, fin, 2.0, "reti_setup").problem), 0)
+    s = _Solver(model, SolveParams(method="mip"), mtz=True)
+    for _ in range(15):
+        s.h.run()
+        cuts = _lp_cuts(model, s.values())
+        if not cuts:
+            break
+        s.add_cuts(cuts)
+    s.h.run()
+    value = s.h.getInfo().objective_function_value
+    rows = s.h.getNumRow()
+    dropped = s.purge_slack()
+    assert dropped > 0 and s.h.getNumRow() == rows - dropped and s.h.getNumRow() >= s.first_cut_row
+    s.h.run()
+    assert abs(s.h.getInfo().objective_function_value - value) <= 1e-7 * abs(value)
+
+
 def test_arcs_fixed_for_good_leave_the_highs_model_and_cuts_still_land():
     """Arcs fixed at 0 by reduced costs are deleted from HiGHS with their position rows; a cut added after that
     keeps its coefficients on the arcs left, and the solution maps back with the dropped arcs at 0."""

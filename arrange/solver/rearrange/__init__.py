@@ -193,7 +193,7 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
         stats.update(res.stats)
         stats["passing_cleared"] = float(k > 0)
         stats["direct_proven"] = float(res.proven)
-        if res.cleared and res.tour is None and start is not None:
+        if k > 0 and res.cleared and res.tour is None and start is not None:
             # the start plan passes an item through a buffer, and neither kind of plan beats it
             return _Answer(start, "optimal", min(res.bound, pass_bound, best),
                            f"optimal over plans in which {scope}", stats)
