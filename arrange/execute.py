@@ -257,11 +257,16 @@ class _Step:
         """A tallied straight-line move of the tool (`Arm.move_line`)."""
         return self.tally.add(self.arm.move_line(to, yaw, speed=speed, settle=settle, arc=arc))
 
-    def put_back(self, z: float) -> None:
-        """Carry the held object back above its pick point at tool height z, lower it there and let go."""
+    def put_back(self) -> None:
+        """Carry the held object back above its pick point at travel height and set it down there."""
+        px, py, _ = self.st.pick
+        self.line((px, py, self.travel), self.pick_yaw, speed=self.prm.transit_speed, settle=False, arc=True)
+        self.set_down_at_pick()
+
+    def set_down_at_pick(self) -> None:
+        """From above its pick point: lower the held object there, let go and rise to travel height."""
         px, py, _ = self.st.pick
         prm = self.prm
-        self.line((px, py, z), self.pick_yaw, speed=prm.transit_speed, settle=False, arc=True)
         self.line((px, py, self.grip_z + prm.place_gap), speed=prm.place_speed)
         self.arm.grip(self.st.release_width, min_steps=prm.release_settle_steps)
         self.line((px, py, self.travel), speed=prm.retreat_speed, settle=False)
@@ -346,7 +351,6 @@ def _carry_and_place(step: _Step) -> StepLog:
     """Carry the held object over its slot checking it is still between the fingers, lower it, let go and
     retreat; an object that cannot be brought there goes back where it was picked."""
     arm, st, prm = step.arm, step.st, step.prm
-    px, py, _ = st.pick
     qx, qy, qz = st.place
     where = st.slot or f"{st.place[:2]}"
     r = step.line((qx, qy, step.travel), st.place_yaw, speed=prm.transit_speed, settle=False, arc=True)
@@ -354,21 +358,19 @@ def _carry_and_place(step: _Step) -> StepLog:
         # gripped on an elbow branch near the base (see `_above_in_reach_of`) the arc has no IK: joint space
         r = step.tally.add(arm.move_joints(above.q))
     step.carry_gap = arm.finger_gap()
-    if r.ik_failures:  # put the object back where it was and report
-        step.line((px, py, step.grip_z + prm.place_gap), speed=prm.place_speed)
-        arm.grip(st.release_width, min_steps=prm.release_settle_steps)
-        step.line((px, py, step.travel), speed=prm.retreat_speed, settle=False)
+    if r.ik_failures:  # still above the pick point: put the object back where it was and report
+        step.set_down_at_pick()
         return step.log("ik_failure", Failure.NO_IK_CARRY, where)
     if not _held(step.carry_gap, st, prm):
         arm.grip(st.open_width)
         return step.log("dropped", Failure.DROPPED_CARRYING)
     r = step.line((qx, qy, qz + st.grasp_z + prm.place_gap), speed=prm.place_speed)
     if r.ik_failures:  # still held above the slot: put it back where it was, so that a repair can retry it
-        step.put_back(step.travel)
+        step.put_back()
         return step.log("ik_failure", Failure.NO_IK_PLACE, where)
     if not r.reached and arm.tool_pos()[2] > qz + st.grasp_z + prm.place_gap + prm.obstructed:
         step.line((qx, qy, step.travel), speed=prm.retreat_speed, settle=False)
-        step.put_back(step.travel)
+        step.put_back()
         return step.log("reached", Failure.PLACE_OBSTRUCTED, where)
     step.carry_gap = arm.finger_gap()
     if not _held(step.carry_gap, st, prm):

@@ -22,6 +22,7 @@ def node_limit_ok(value: object) -> bool:
     """None (no limit) or a positive integer (not a bool)."""
     return value is None or (isinstance(value, int) and not isinstance(value, bool) and value >= 1)
 
+
 @dataclass(frozen=True)
 class HeuristicParams:
     """Tunables of the iterated local search (method heuristic, and the start of method mip).
