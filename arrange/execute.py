@@ -78,6 +78,10 @@ class ExecuteParams:
     release_settle_steps: int = 4
     release_tolerance: float = 0.003  # m, the gap must come this close to the release width
     obstructed: float = 0.01  # m, a held object stopping this far above its place pose: something is there
+    # m, lowering onto the slot stops once the tool lags its commanded height this far (at most 1.9 mm in the
+    # demos' free lowerings): pressing on past a first contact tilts the object in the grip, and put back
+    # tilted it falls over
+    place_stop_lag: float = 0.003
     flat_without_anchor: bool = False  # grip flat faces without friction anchors (no lock risk, but they creep)
     release_retries: int = 3  # attempts to free fingers locked on the object
     release_wiggle: float = 0.08  # rad, wrist turn used to break a locked contact
@@ -88,7 +92,8 @@ class ExecuteParams:
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a positive number, got {v!r}")
-        for name in ("place_gap", "min_hold_gap", "slip_tolerance", "release_tolerance", "release_wiggle"):
+        for name in ("place_gap", "min_hold_gap", "slip_tolerance", "release_tolerance", "release_wiggle",
+                     "obstructed", "place_stop_lag"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")
@@ -253,9 +258,9 @@ class _Step:
                        self.carry_gap, self.tally.ik, failure, msg)
 
     def line(self, to: tuple[float, float, float], yaw: float | None = None, *, speed: float, settle: bool = True,
-             arc: bool = False) -> MoveResult:
+             arc: bool = False, stop_lag: float | None = None) -> MoveResult:
         """A tallied straight-line move of the tool (`Arm.move_line`)."""
-        return self.tally.add(self.arm.move_line(to, yaw, speed=speed, settle=settle, arc=arc))
+        return self.tally.add(self.arm.move_line(to, yaw, speed=speed, settle=settle, arc=arc, stop_lag=stop_lag))
 
     def put_back(self) -> None:
         """Carry the held object back above its pick point at travel height and set it down there."""
@@ -364,7 +369,7 @@ def _carry_and_place(step: _Step) -> StepLog:
     if not _held(step.carry_gap, st, prm):
         arm.grip(st.open_width)
         return step.log("dropped", Failure.DROPPED_CARRYING)
-    r = step.line((qx, qy, qz + st.grasp_z + prm.place_gap), speed=prm.place_speed)
+    r = step.line((qx, qy, qz + st.grasp_z + prm.place_gap), speed=prm.place_speed, stop_lag=prm.place_stop_lag)
     if r.ik_failures:  # still held above the slot: put it back where it was, so that a repair can retry it
         step.put_back()
         return step.log("ik_failure", Failure.NO_IK_PLACE, where)

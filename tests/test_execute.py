@@ -9,7 +9,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from arrange.execute import ExecuteParams, execute
+from arrange.execute import ExecuteParams, Failure, execute
 from arrange.plan import (
     CLEARANCE_CAP,
     HAND_BOTTOM,
@@ -248,12 +248,53 @@ def test_unreachable_pick_is_an_ik_failure():
         assert math.hypot(pos[0] - 0.5, pos[1] + 0.2) < 0.003
 
 
+def test_object_that_cannot_be_carried_to_its_slot_is_put_back_upright():
+    """A slot out of reach: no IK on the carry, the object is set down again where it was picked, upright, and the
+    fingers let go of it."""
+    with World() as w:
+        w.add_table()
+        arm = Arm(w)
+        b = _primitive(w, "cylinder", (0.45, 0.3), 0.03, 0.05)
+        w.step(20)
+        st = _step(0, (0.45, 0.3), (1.4, 0.0), 0.03, 0.05)
+        log = execute(w, arm, Plan((st,), st.travel_z, (0.3, 0, 0.25), (0.3, 0, 0.25)))
+        (s,) = log.steps
+        assert (s.outcome, s.failure) == ("ik_failure", Failure.NO_IK_CARRY) and "put back" in s.message
+        assert s.carry_gap > 0.5 * 0.03  # it was held when the carry failed
+        pos, tilt = _body_pose(w, b)
+        assert math.hypot(pos[0] - 0.45, pos[1] - 0.3) < 0.003 and tilt < 0.05
+        assert arm.finger_gap() > 0.03 + 0.005
+
+
+@pytest.mark.parametrize("shape,size,h", [("cylinder", 0.03, 0.05), ("cylinder", 0.03, 0.08), ("box", 0.03, 0.05)])
+def test_obstructed_slot_is_felt_and_the_object_goes_back_upright(shape, size, h):
+    """Something 4 cm tall stands on the slot: the lowering stops at the contact (the tool lags its path), the
+    step reports the obstruction and the object goes back to its pick point standing, within 2 cm of it (it
+    shifts in the grip at the contact; pressed on further, it tilted and fell over when set down)."""
+    with World() as w:
+        w.add_table()
+        arm = Arm(w)
+        b = _primitive(w, shape, (0.45, 0.3), size, h)
+        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=(0.02, 0.02, 0.02), physicsClientId=w.client)
+        pb.createMultiBody(0, col, -1, basePosition=(0.5, -0.2, 0.02), physicsClientId=w.client)
+        w.step(20)
+        st = _step(0, (0.45, 0.3), (0.5, -0.2), size, h)
+        log = execute(w, arm, Plan((st,), st.travel_z, (0.3, 0, 0.25), (0.3, 0, 0.25)))
+        (s,) = log.steps
+        assert (s.outcome, s.failure) == ("reached", Failure.PLACE_OBSTRUCTED), s.message
+        pos, tilt = _body_pose(w, b)
+        assert math.hypot(pos[0] - 0.45, pos[1] - 0.3) < 0.02 and tilt < 0.05
+        assert pos[2] == pytest.approx(h / 2, abs=0.002)
+
+
 def test_execute_params_validated():
     """Invalid execution tunables are refused naming the field."""
     with pytest.raises(ValueError, match="max_attempts"):
         ExecuteParams(max_attempts=0)
     with pytest.raises(ValueError, match="transit_speed"):
         ExecuteParams(transit_speed=-1.0)
+    with pytest.raises(ValueError, match="place_stop_lag"):
+        ExecuteParams(place_stop_lag=math.nan)
 
 
 # --- real assets and scenes --------------------------------------------------------

@@ -565,13 +565,16 @@ class Arm:
 
     def move_line(
         self, pos: tuple[float, float, float], yaw: float | None = None, speed: float = 0.5,
-        settle: bool = True, arc: bool = False,
+        settle: bool = True, arc: bool = False, stop_lag: float | None = None,
     ) -> MoveResult:
         """Move the tool to `pos` (turning to closing angle `yaw`) along a line or an arc (see `plan_line`).
 
         `speed` is the mean tool speed in m/s along a smooth (cosine) profile; the joint targets
         are interpolated between IK waypoints every physics step. Waypoints, motion steps and the
-        final settle are all bounded; nothing moves when an IK waypoint fails.
+        final settle are all bounded; nothing moves when an IK waypoint fails. `stop_lag` (m): a guarded
+        move, which stops where the tool falls this far behind its commanded point along the direction of
+        travel (it met something; the joints hold where they are and the result is not reached). Sideways
+        deviation does not count: far from the base a free lowering drifts by up to 3 cm and still arrives.
         """
         if not speed > 0:
             raise ValueError(f"speed: expected a positive speed in m/s, got {speed!r}")
@@ -582,14 +585,15 @@ class Arm:
             err = float(np.linalg.norm(self.tool_pos() - goal))
             return MoveResult(False, 0, err, fails, max_err)
         duration = max(dist / speed, abs(yaw1 - self.yaw) / p.turn_speed)
-        r = self._follow(qs, path.at, goal, duration, settle)
+        r = self._follow(qs, path.at, goal, duration, settle, stop_lag)
         self.yaw = yaw1
         return MoveResult(r.reached, r.steps, r.pos_error, 0, max_err, r.max_deviation)
 
     def _follow(self, qs: np.ndarray, at: Callable[[float], np.ndarray], goal: np.ndarray, duration: float,
-                settle: bool) -> MoveResult:
+                settle: bool, stop_lag: float | None = None) -> MoveResult:
         """Drive the joints through the waypoints `qs` on a cosine profile lasting at least `duration` (longer
-        when a joint would move faster than `joint_speed`), sampling the tool's deviation from `at(s)`."""
+        when a joint would move faster than `joint_speed`), sampling the tool's deviation from `at(s)`; with
+        `stop_lag`, hold still once the tool lags its commanded point by more than that along the chord."""
         p, w = self.params, self.world
         dt = w.config.time_step
         joint_travel = float(np.abs(np.diff(qs, axis=0)).sum(axis=0).max())
@@ -598,6 +602,8 @@ class Arm:
         m = len(qs) - 1
         steps = 0
         dev = 0.0
+        chord = at(1.0) - at(0.0)
+        ahead = chord / max(float(np.linalg.norm(chord)), 1e-12)
         for k in range(1, n_steps + 1):
             t = k / n_steps
             s = 0.5 - 0.5 * math.cos(math.pi * t)
@@ -610,8 +616,17 @@ class Arm:
             self._command_arm(q, qd)
             w.step(1)
             steps += 1
-            if k % p.check_every == 0:
-                dev = max(dev, float(np.linalg.norm(self.tool_pos() - at(s))))
+            sample = k % p.check_every == 0
+            if sample or stop_lag is not None:  # a guarded move looks at every step
+                off = self.tool_pos() - at(s)
+                if sample:
+                    dev = max(dev, float(np.linalg.norm(off)))
+                if stop_lag is not None and -float(off @ ahead) > stop_lag:
+                    self.q_cmd = self.q()
+                    self._command_arm(self.q_cmd)
+                    w.step(p.check_every)  # the joints come to rest at the posture held
+                    steps += p.check_every
+                    return MoveResult(False, steps, float(np.linalg.norm(self.tool_pos() - goal)), 0, 0.0, dev)
         self.q_cmd = qs[-1]
         self._command_arm(self.q_cmd)
         err = float(np.linalg.norm(self.tool_pos() - goal))
