@@ -226,5 +226,10 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
         return _Answer(None, "error", res.bound, res.message or "no plan found", stats)
     if res.proven:
         return _Answer(res.tour, "optimal", res.bound, f"optimal over plans in which {scope}", stats)
-    bound = max(res.bound, min(direct_bound, pass_bound), layout.simple_bound())
-    return _Answer(res.tour, "feasible", min(bound, res.cost), res.message, stats)
+    bound = min(max(res.bound, min(direct_bound, pass_bound), layout.simple_bound()), res.cost)
+    if closes(res.cost, bound, params.rel_gap):
+        # every plan is direct or passes an item through a buffer: the two kinds' bounds prove what the last
+        # search left open
+        stats["proven_by_kinds"] = 1.0
+        return _Answer(res.tour, "optimal", bound, f"optimal over plans in which {scope}", stats)
+    return _Answer(res.tour, "feasible", bound, res.message, stats)

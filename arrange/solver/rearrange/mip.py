@@ -337,6 +337,8 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         bound = min(bound, best_cost)
         verdict = check(problem, best_tour)
         stats["check_cost"] = verdict.cost
+        if not proven and closes(best_cost, bound, params.rel_gap):  # stopped as the bound reached the plan
+            proven, message = True, ""
     return EventResult(best_tour, best_cost, bound, proven, message=message, stats=stats)
 
 
