@@ -88,12 +88,13 @@ class ExecuteParams:
     final_settle_steps: int = 30  # after the last step, before returning
 
     def __post_init__(self) -> None:
-        for name in ("transit_speed", "approach_speed", "place_speed", "retreat_speed", "hold_fraction"):
+        for name in ("transit_speed", "approach_speed", "place_speed", "retreat_speed", "hold_fraction",
+                     "place_stop_lag"):
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a positive number, got {v!r}")
         for name in ("place_gap", "min_hold_gap", "slip_tolerance", "release_tolerance", "release_wiggle",
-                     "obstructed", "place_stop_lag"):
+                     "obstructed"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ValueError(f"{name}: expected a non-negative length in m, got {v!r}")

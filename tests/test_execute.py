@@ -293,8 +293,9 @@ def test_execute_params_validated():
         ExecuteParams(max_attempts=0)
     with pytest.raises(ValueError, match="transit_speed"):
         ExecuteParams(transit_speed=-1.0)
-    with pytest.raises(ValueError, match="place_stop_lag"):
-        ExecuteParams(place_stop_lag=math.nan)
+    for lag in (math.nan, 0.0):  # a guard of 0 would stop every lowering at its first step
+        with pytest.raises(ValueError, match="place_stop_lag"):
+            ExecuteParams(place_stop_lag=lag)
 
 
 # --- real assets and scenes --------------------------------------------------------
