@@ -259,7 +259,6 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
     n_int = s.model_cols_kept()  # the arcs left and the visits, the first columns of h
     h.changeColsIntegrality(n_int, np.arange(n_int, dtype=np.int32), np.full(n_int, highspy.HighsVarType.kInteger))
     message = ""
-    proven = False
     use_start = True
     for _ in range(max_mip_rounds):
         if not time_left(h, deadline):
@@ -317,8 +316,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
                 use_start = False  # a tour cheaper than the run's own bound: distrust the run, solve again
                 continue
             bound = max(bound, run_bound)
-            proven = closes(best_cost, bound, params.rel_gap)
-            if not proven:
+            if not closes(best_cost, bound, params.rel_gap):
                 message = "stopped at the requested relative gap"
             break
         if st == MS.kOptimal:
@@ -333,12 +331,15 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
     else:
         message = f"no order-feasible route after {max_mip_rounds} cut rounds"
     stats["cuts"] = float(s.cuts)
+    proven = False
     if best_tour is not None:
         bound = min(bound, best_cost)
         verdict = check(problem, best_tour)
         stats["check_cost"] = verdict.cost
-        if not proven and closes(best_cost, bound, params.rel_gap):  # stopped as the bound reached the plan
-            proven, message = True, ""
+        # proven by the bound, also when a limit stopped the search just as the bound reached the plan
+        proven = closes(best_cost, bound, params.rel_gap)
+        if proven:
+            message = ""
     return EventResult(best_tour, best_cost, bound, proven, message=message, stats=stats)
 
 
