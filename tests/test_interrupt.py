@@ -147,13 +147,18 @@ def test_second_sigint_aborts_at_once(large: Path) -> None:
     """A second SIGINT while the first one's stop is under way (in the LP phase, where answering takes a moment)
     ends the process at once with exit 130 and no answer. The second is sent once the first is acknowledged:
     sent sooner, both may land while HiGHS holds the main thread and Python then runs its handler once (the
-    first stop's answer takes about 0.3 s after the acknowledgement on an idle machine)."""
-    run = Solve(large)
-    run.wait_for(" LP, round")
-    run.signal(signal.SIGINT)
-    run.wait_for("once more to abort at once")
-    run.signal(signal.SIGINT)
-    code, out, err, waited = run.finish()
+    first stop's answer takes about 0.3 s after the acknowledgement on an idle machine). On a loaded machine the
+    second can still come after that answer (exit 0, no "again" on stderr): then the run is tried again, at most
+    three times, and the assertions hold for the last."""
+    for _ in range(3):
+        run = Solve(large)
+        run.wait_for(" LP, round")
+        run.signal(signal.SIGINT)
+        run.wait_for("once more to abort at once")
+        run.signal(signal.SIGINT)
+        code, out, err, waited = run.finish()
+        if not (code == 0 and "SIGINT again" not in err):
+            break
     assert code == 130
     assert out == ""
     assert "SIGINT again: aborted" in err
