@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from dataclasses import replace
 
 import numpy as np
 import pybullet as pb
@@ -261,6 +262,25 @@ def test_object_that_cannot_be_carried_to_its_slot_is_put_back_upright():
         (s,) = log.steps
         assert (s.outcome, s.failure) == ("ik_failure", Failure.NO_IK_CARRY) and "put back" in s.message
         assert s.carry_gap > 0.5 * 0.03  # it was held when the carry failed
+        pos, tilt = _body_pose(w, b)
+        assert math.hypot(pos[0] - 0.45, pos[1] - 0.3) < 0.003 and tilt < 0.05
+        assert arm.finger_gap() > 0.03 + 0.005
+
+
+def test_object_that_cannot_be_lowered_onto_its_slot_is_put_back_upright():
+    """A slot behind the base, beside the table and 0.9 m below its top: the carry reaches the point above it
+    at travel height, the lowering has no IK; the object is carried back and set down upright where it was
+    picked, and the fingers let go of it."""
+    with World() as w:
+        w.add_table()
+        arm = Arm(w)
+        b = _primitive(w, "cylinder", (0.45, 0.3), 0.03, 0.05)
+        w.step(20)
+        st = replace(_step(0, (0.45, 0.3), (-0.35, -0.35), 0.03, 0.05), place=(-0.35, -0.35, -0.9))
+        log = execute(w, arm, Plan((st,), st.travel_z, (0.3, 0, 0.25), (0.3, 0, 0.25)))
+        (s,) = log.steps
+        assert (s.outcome, s.failure) == ("ik_failure", Failure.NO_IK_PLACE) and "put back" in s.message
+        assert s.carry_gap > 0.5 * 0.03  # held over the slot
         pos, tilt = _body_pose(w, b)
         assert math.hypot(pos[0] - 0.45, pos[1] - 0.3) < 0.003 and tilt < 0.05
         assert arm.finger_gap() > 0.03 + 0.005
