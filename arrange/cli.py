@@ -238,6 +238,21 @@ def _demo_config(args: argparse.Namespace) -> DemoConfig:
     return DemoConfig(**kw)  # type: ignore[arg-type]
 
 
+# scene configuration fields that come straight from a demo's flags
+_FLAGS = {"n_objects": "objects", "n_classes": "classes", "resort": "resort", "n_sections": "groups"}
+
+
+def _as_flags(message: str, args: argparse.Namespace) -> str:
+    """A scene configuration's error in the terms of the command line: `packing.Config.resort: ...` becomes
+    `--resort 13: ... (packing.Config.resort)` when that field came from a flag."""
+    head, sep, rest = message.partition(": ")
+    scene, _, name = head.rpartition(".")
+    flag = _FLAGS.get(name)
+    if not sep or not scene.endswith(".Config") or flag is None or not hasattr(args, flag):
+        return message
+    return f"--{flag} {getattr(args, flag)}: {rest} ({head})"
+
+
 def _position(text: str) -> str:
     """A start placement from `--from`: a PGN file's final position (named by its path), else the text as a FEN;
     ValueError naming the file and the move, or the FEN."""
@@ -421,7 +436,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         config = _demo_config(args)
         prepare(config)  # a scene that cannot be sampled is bad input too
     except ValueError as e:
-        print(f"{prog}: {e}", file=sys.stderr)
+        print(f"{prog}: {_as_flags(str(e), args)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     folder = Path(args.out) if args.out else Path("out") / f"{args.command}-{args.seed}"
     try:

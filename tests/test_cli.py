@@ -83,6 +83,24 @@ def test_bad_input_exits_2(data_dir: Path, tmp_path: Path, args: list[str], word
     assert words in cap.err and cap.out == ""
 
 
+@pytest.mark.parametrize("args, words", [
+    (["pack", "--objects", "100"], "--objects 100: expected an integer in [8, 30], got 100 (packing.Config.n_objects)"),
+    (["pack", "--resort", "13"], "--resort 13: expected an integer in [0, 12]"),
+    (["pack", "--resort", "2", "--classes", "1"], "--resort 2: 2 objects in compartments of another class need at "
+                                                  "least 2 classes"),
+    (["conveyor", "--groups", "9"], "--groups 9: expected an integer in [1, 6], got 9 (conveyor.Config.n_sections)"),
+])
+def test_bad_demo_flags_are_named_as_flags(tmp_path: Path, args: list[str], words: str,
+                                           capsys: pytest.CaptureFixture[str]):
+    """A scene setting out of range is reported by its flag and value (the configuration field beside it):
+    exit 2, nothing written."""
+    out = tmp_path / "run"
+    assert main([*args, "--out", str(out), "--quiet"]) == 2
+    cap = capsys.readouterr()
+    assert f"arrange {args[0]}: {words}" in cap.err and cap.out == ""
+    assert not out.exists()
+
+
 def test_progress_in_a_log_is_plain_lines(capsys: pytest.CaptureFixture[str]):
     """With stderr not a terminal, progress is a few whole lines: stages, every tenth move, misses, the last."""
     from types import SimpleNamespace

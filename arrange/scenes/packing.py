@@ -77,7 +77,10 @@ class Config:
         check_range(c, "tray_clearance", self.tray_clearance, 0.0, 0.2)
         check_range(c, "rest_clearance", self.rest_clearance, 0.0, 0.2)
         check_range(c, "min_dist", self.min_dist, 0.045, 0.2)
-        check_int(c, "resort", self.resort, 0, self.n_objects)
+        check_int(c, "resort", self.resort, 0, self.n_objects)  # at most every object out of place
+        if self.resort and self.n_classes < 2:
+            raise ValueError(f"{c}.resort: {self.resort} objects in compartments of another class need at least "
+                             f"2 classes, got n_classes={self.n_classes}")
 
 
 def _check_pair(c: str, name: str, v: tuple[int, int], lo: int, hi: int) -> None:
