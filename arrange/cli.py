@@ -472,8 +472,6 @@ def cmd_batch(args: argparse.Namespace) -> int:
 COMMANDS = {"solve": cmd_solve, "chess": cmd_demo, "pack": cmd_demo, "conveyor": cmd_demo, "batch": cmd_batch}
 
 
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
@@ -483,6 +481,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Aborted as e:
         print(f"arrange {args.command}: aborted", file=sys.stderr)
         return 128 + e.signum
+    except BrokenPipeError:  # the reader of stdout left (`arrange solve FILE --json | head -c 100`)
+        # no traceback; stdout goes to /dev/null so that the interpreter's last flush at exit fails no more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -25,6 +26,19 @@ def test_solve_json_is_clean_and_optimal(data_dir: Path):
     d = json.loads(r.stdout)
     ref = json.loads(f.read_text())["reference"]["optimal_cost"]
     assert d["status"] == "optimal" and d["method"] == "mip" and abs(d["cost"] - ref) < 1e-6
+
+
+def test_reader_that_leaves_early_gets_no_traceback(data_dir: Path):
+    """stdout closed before the answer is printed (a pipe into `head` that has read enough): no traceback on
+    stderr, the exit code of a broken pipe (128 + SIGPIPE)."""
+    f = data_dir / "typed" / "tiny" / "tiny_03.json"
+    p = subprocess.Popen([sys.executable, "-m", "arrange.cli", "solve", str(f), "--json"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stdout is not None and p.stderr is not None
+    p.stdout.close()
+    err = p.stderr.read()
+    assert p.wait(timeout=300) == 128 + signal.SIGPIPE
+    assert "Traceback" not in err and "Broken pipe" not in err, err
 
 
 def test_solve_table(data_dir: Path, capsys: pytest.CaptureFixture[str]):
