@@ -204,9 +204,9 @@ def test_check_catches_every_broken_rule():
         (Move(1, 1), Move(0, 0)): "of section 0 after section 1",
         (Move(0, 0),): "items never moved: [1]",
         (Move(0, 0), Move(0, 0)): "moved twice",
-        (Move(0, 0), Move(1, 5)): "out of range",
-        (Move(0, 0), Move(7, 1)): "item 7 out of range",
-        (Move(0, 0), Move(1, -1)): "placeholder -1 out of range",
+        (Move(0, 0), Move(1, 5)): "placeholder 5 does not exist",
+        (Move(0, 0), Move(7, 1)): "item 7 does not exist",
+        (Move(0, 0), Move(1, -1)): "placeholder -1 does not exist",
         (Move(0, 1), Move(1, 1)): "used twice",
     }
     for tour, words in cases.items():

@@ -34,6 +34,17 @@ def _d(a: tuple[float, ...], b: tuple[float, ...]) -> float:
     return math.sqrt(sum((x - y) * (x - y) for x, y in zip(a, b, strict=True)))
 
 
+def _move_fault(k: int, mv: object, n: int, m: int) -> str | None:
+    """Why `tour[k]` names no move of a problem with n items and m placeholders, or None when it does."""
+    if not isinstance(mv, Move):
+        return f"tour[{k}]: not a Move: {mv!r}"
+    if not 0 <= mv.item < n:
+        return f"tour[{k}]: item {mv.item} does not exist (items are 0..{n - 1})"
+    if not 0 <= mv.placeholder < m:
+        return f"tour[{k}]: placeholder {mv.placeholder} does not exist (placeholders are 0..{m - 1})"
+    return None
+
+
 def check(problem: Problem, tour: Tour) -> TourCheck:
     """Verify every rule (each item once, same-type free placeholder, section order) and recompute the cost
     (every leg, plus `pick_cost` per move)."""
@@ -47,16 +58,11 @@ def check(problem: Problem, tour: Tour) -> TourCheck:
     pos = problem.start
     cost = 0.0
     for k, mv in enumerate(tour):
-        if not isinstance(mv, Move):
-            errors.append(f"tour[{k}]: not a Move: {mv!r}")
+        fault = _move_fault(k, mv, n, m)
+        if fault:
+            errors.append(fault)
             continue
         i, p = mv.item, mv.placeholder
-        if not 0 <= i < n:
-            errors.append(f"tour[{k}]: item {i} out of range 0..{n - 1}")
-            continue
-        if not 0 <= p < m:
-            errors.append(f"tour[{k}]: placeholder {p} out of range 0..{m - 1}")
-            continue
         item, ph = problem.items[i], problem.placeholders[p]
         if i in seen_items:
             errors.append(f"tour[{k}]: item {i} moved twice")
@@ -95,16 +101,11 @@ def _check_rearrangement(problem: Problem, tour: Tour) -> TourCheck:
     arm = problem.start
     cost = 0.0
     for k, mv in enumerate(tour):
-        if not isinstance(mv, Move):
-            errors.append(f"tour[{k}]: not a Move: {mv!r}")
+        fault = _move_fault(k, mv, n, m)
+        if fault:
+            errors.append(fault)
             continue
         i, p = mv.item, mv.placeholder
-        if not 0 <= i < n:
-            errors.append(f"tour[{k}]: item {i} does not exist (items are 0..{n - 1})")
-            continue
-        if not 0 <= p < m:
-            errors.append(f"tour[{k}]: placeholder {p} does not exist (placeholders are 0..{m - 1})")
-            continue
         item, ph = problem.items[i], problem.placeholders[p]
         if p in holder:
             errors.append(f"tour[{k}]: item {i} onto placeholder {p}, which is occupied by item {holder[p]}")
