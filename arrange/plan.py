@@ -442,6 +442,19 @@ def _best_yaw(
     return yaw, min(cl, CLEARANCE_CAP)
 
 
+def _gripper_boxes(tool_z: float, open_w: float) -> list[tuple[float, float, float, float, float]]:
+    """The fingers open to `open_w` and the tapered hand as boxes (u0, u1, v half-width, z0, z1) in the tool
+    frame, at world heights for the tool at `tool_z`."""
+    half = open_w / 2
+    boxes = []
+    for t, vh, z0, z1 in FINGER_BOXES:
+        boxes.append((half, half + t, vh, tool_z + z0, tool_z + z1))
+        boxes.append((-half - t, -half, vh, tool_z + z0, tool_z + z1))
+    for hl, vh, z0, z1 in HAND_BOXES:
+        boxes.append((-hl, hl, vh, tool_z + z0, tool_z + z1))
+    return boxes
+
+
 def gripper_clearance(
     yaw: float, at: tuple[float, float, float], grasp_z: float, open_w: float,
     others: Sequence[tuple[float, float, float, Profile]],
@@ -452,15 +465,8 @@ def gripper_clearance(
     each object (x, y, z_base, profile) is a stack of upright cylinders. Pairs that do not overlap in
     height do not count. Negative means overlap; CLEARANCE_CAP when nothing is near.
     """
-    tool_z = at[2] + grasp_z
     cu, su = math.cos(yaw), math.sin(yaw)
-    half = open_w / 2
-    boxes = []  # (u0, u1, v half, z0, z1) in the world's heights
-    for t, vh, z0, z1 in FINGER_BOXES:
-        boxes.append((half, half + t, vh, tool_z + z0, tool_z + z1))
-        boxes.append((-half - t, -half, vh, tool_z + z0, tool_z + z1))
-    for hl, vh, z0, z1 in HAND_BOXES:
-        boxes.append((-hl, hl, vh, tool_z + z0, tool_z + z1))
+    boxes = _gripper_boxes(at[2] + grasp_z, open_w)
     best = CLEARANCE_CAP
     for ox, oy, oz, prof in others:
         dx, dy = ox - at[0], oy - at[1]
@@ -503,15 +509,8 @@ def fixture_clearance(yaw: float, at: tuple[float, float, float], grasp_z: float
     The same finger and hand boxes as `gripper_clearance`; pairs that do not overlap in height do not
     count. Negative means overlap (the depth of the shallowest way out); CLEARANCE_CAP when nothing is near.
     """
-    tool_z = at[2] + grasp_z
     cu, su = math.cos(yaw), math.sin(yaw)
-    half = open_w / 2
-    parts = []  # (u0, u1, v half, z0, z1)
-    for t, vh, z0, z1 in FINGER_BOXES:
-        parts.append((half, half + t, vh, tool_z + z0, tool_z + z1))
-        parts.append((-half - t, -half, vh, tool_z + z0, tool_z + z1))
-    for hl, vh, z0, z1 in HAND_BOXES:
-        parts.append((-hl, hl, vh, tool_z + z0, tool_z + z1))
+    parts = _gripper_boxes(at[2] + grasp_z, open_w)
     best = CLEARANCE_CAP
     for bx0, bx1, by0, by1, bz0, bz1 in boxes:
         rect = [(bx0, by0), (bx1, by0), (bx1, by1), (bx0, by1)]
