@@ -152,7 +152,9 @@ def _table(problem: Problem, sol_dict: dict[str, object]) -> str:
                  f"{len(problem.types)} type(s), {len(problem.sections)} section(s)")
     tour = sol_dict["tour"]
     assert isinstance(tour, list)
-    if tour:
+    if problem.is_rearrangement and sol_dict["status"] in ("optimal", "feasible"):
+        lines.extend(_rearrangement_rows(problem, tour) if tour else ["0 moves: every item stays where it stands"])
+    elif tour:
         lines.append(f"{'step':>4}  {'item':>5}  {'placeholder':>11}  {'type':<16} {'section':>7}")
         for k, (i, p) in enumerate(tour, start=1):
             it = problem.items[i]
@@ -163,6 +165,24 @@ def _table(problem: Problem, sol_dict: dict[str, object]) -> str:
     if sol_dict.get("message"):
         lines.append(f"note: {sol_dict['message']}")
     return "\n".join(lines)
+
+
+def _rearrangement_rows(problem: Problem, tour: list[list[int]]) -> list[str]:
+    """One row per move with where the item stood before it ("free": still where it lay) and whether it moves
+    again later (the placeholder held it in passing), then the count of moves, passes and items left standing."""
+    where: list[int | None] = [it.at for it in problem.items]
+    last = {i: k for k, (i, _) in enumerate(tour)}
+    rows = [f"{'step':>4}  {'item':>5}  {'type':<16} {'from':>6}  {'to':>6}"]
+    for k, (i, p) in enumerate(tour):
+        here = where[i]
+        note = "  in passing" if last[i] > k else ""
+        rows.append(f"{k + 1:>4}  {i:>5}  {problem.items[i].type or '-':<16} "
+                    f"{'free' if here is None else here:>6}  {p:>6}{note}")
+        where[i] = p
+    passes = len(tour) - len(last)
+    rows.append(f"{len(tour)} moves ({passes} in passing), {problem.n_items - len(last)} of {problem.n_items} "
+                f"items not moved")
+    return rows
 
 
 def _progress_printer() -> Callable[[Progress], None]:

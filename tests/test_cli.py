@@ -51,6 +51,21 @@ def test_solve_table(data_dir: Path, capsys: pytest.CaptureFixture[str]):
     assert sum(1 for line in out.splitlines() if line.strip()[:1].isdigit()) == n_items
 
 
+def test_solve_table_of_a_rearrangement(data_dir: Path, capsys: pytest.CaptureFixture[str]):
+    """A rearrangement's table gives where each item stood before its move and marks a move into a spot it
+    leaves again (in passing); then the counts."""
+    f = data_dir / "rearrange" / "tiny" / "rearrange_11_02.json"  # its optimum passes the queen through a spot
+    assert main(["solve", str(f)]) == 0
+    rows = capsys.readouterr().out.splitlines()
+    assert rows[1].split() == ["step", "item", "type", "from", "to"]
+    assert rows[2].split() == ["1", "2", "wq", "1", "4", "in", "passing"]
+    assert rows[5].split() == ["4", "2", "wq", "4", "2"]
+    assert rows[6] == "4 moves (1 in passing), 0 of 3 items not moved"
+    f = data_dir / "rearrange" / "tiny" / "rearrange_11_00.json"  # nothing to move
+    assert main(["solve", str(f)]) == 0
+    assert "0 moves: every item stays where it stands" in capsys.readouterr().out
+
+
 def test_solve_author_csv(data_dir: Path, capsys: pytest.CaptureFixture[str]):
     """A study CSV with --experiment solves that experiment."""
     f = author_csv("32_ic")
