@@ -115,12 +115,26 @@ def test_quiet_logs_no_progress(large: Path) -> None:
         "arrange solve: SIGINT: stopping the search, answering with the best tour so far (once more to abort at once)"]
 
 
-@pytest.mark.parametrize("which", ["links", "arcs"])
+def test_sigint_stops_a_rearrangement_solve() -> None:
+    """A 32-piece board reset (pick_cost 0.1 m, open for minutes): progress lines name the phase, then SIGINT
+    ends it within seconds with the best plan so far, checked, and a finite bound."""
+    board = path("rearrange", "chess", "immortal_1851_reset.json")
+    run = Solve(board, "--time-limit", "120")
+    line = run.wait_for(" s ")
+    run.signal(signal.SIGINT)
+    code, out, err, waited = run.finish()
+    assert_stopped_answer(board, code, out, waited)
+    assert "plans" in line or "local search" in line, line
+
+
+@pytest.mark.parametrize("which", ["links", "arcs", "rearrangement"])
 def test_a_control_that_never_stops_changes_nothing(which: str) -> None:
     """Solving with a control (progress on every check, HiGHS callbacks on, no stop) gives the same answer as
-    without one, on the link model (32 pairs) and the arc model (a chess set-up)."""
-    p = (load_author_all(author_csv("32_ic"))[1003] if which == "links"
-         else load(path("typed", "chess", "chess_08.json")))
+    without one, on the link model (32 pairs), the arc model (a chess set-up) and a rearrangement (a board reset
+    whose plans through a buffer are bounded apart)."""
+    p = {"links": lambda: load_author_all(author_csv("32_ic"))[1003],
+         "arcs": lambda: load(path("typed", "chess", "chess_08.json")),
+         "rearrangement": lambda: load(path("rearrange", "chess", "legal_1750_reset.json"))}[which]()
     seen: list[Progress] = []
     with_control = solve(p, SolveParams(), SolveControl(on_progress=seen.append, after=0.0, every=1e-9))
     plain = solve(p, SolveParams())

@@ -153,7 +153,7 @@ def solve(problem: Problem, params: SolveParams | None = None, control: SolveCon
     if problem.is_rearrangement:
         from arrange.solver.rearrange import solve_rearrangement
 
-        return solve_rearrangement(problem, params, t0, _finish)
+        return solve_rearrangement(problem, params, t0, _finish, control)
     if problem.pick_cost > 0:
         # pick_cost alone changes no rule: solve without it, every item moves once, the cost grows by n * pick_cost
         sol = solve(replace(problem, pick_cost=0.0), params, control)

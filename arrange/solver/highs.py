@@ -68,15 +68,33 @@ def time_left(h: highspy.Highs, deadline: float | None, reserve: float = 0.0,
     return True
 
 
-def interrupt_at(h: highspy.Highs, deadline: float | None) -> Callable[[], None]:
+def interrupt_at(h: highspy.Highs, deadline: float | None, control: SolveControl | None = None, stage: str = "",
+                 cap: float = math.inf) -> Callable[[], None]:
     """Make `h` stop at `deadline` from inside its MIP and simplex loops too: HiGHS checks its own time limit only
     between phases, and one round of its root cuts on a large model can outlast the limit by many seconds.
-    Returns the function that unsubscribes."""
+    With `control`: also stop when a stop is requested, and pass the MIP's dual bound on as progress of
+    `stage`, at most `cap` (the bound of the plans that lie outside this model). Returns the function that
+    unsubscribes."""
 
-    def on_interrupt(e: Any) -> None:
-        e.interrupt(deadline is not None and time.perf_counter() > deadline)
+    def stop_now() -> bool:
+        return (deadline is not None and time.perf_counter() > deadline) or stopped(control)
 
-    return subscribe([h.cbMipInterrupt, h.cbSimplexInterrupt], on_interrupt)
+    def on_simplex(e: Any) -> None:
+        e.interrupt(stop_now())
+
+    def on_mip(e: Any) -> None:
+        e.interrupt(stop_now())
+        if control is not None and control.due():
+            dual = float(e.data_out.mip_dual_bound)
+            control.update(stage, bound=min(dual, cap) if math.isfinite(dual) else None)
+
+    off = [subscribe([h.cbSimplexInterrupt], on_simplex), subscribe([h.cbMipInterrupt], on_mip)]
+
+    def unsubscribe() -> None:
+        for f in off:
+            f()
+
+    return unsubscribe
 
 
 def add_rows(h: highspy.Highs, lower: np.ndarray, upper: np.ndarray, starts: np.ndarray, index: np.ndarray,

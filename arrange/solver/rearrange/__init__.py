@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from arrange.problem import Problem
+from arrange.solver.control import STOPPED, SolveControl, stopped
 from arrange.solver.types import Solution, SolveParams, SolverError, Status, Tour
 
 SMALL = 10  # problems up to this many items get two passes per placeholder by default, larger ones one
@@ -59,8 +60,11 @@ def fields_used(problem: Problem) -> str:
     return ", ".join(used)
 
 
-def solve_rearrangement(problem: Problem, params: SolveParams, t0: float, finish: Finish) -> Solution:
-    """Dispatch a rearrangement problem to `params.method`; `finish` recomputes the cost with the checker."""
+def solve_rearrangement(problem: Problem, params: SolveParams, t0: float, finish: Finish,
+                        control: SolveControl | None = None) -> Solution:
+    """Dispatch a rearrangement problem to `params.method`; `finish` recomputes the cost with the checker.
+    `control`: progress reports, and a stop request that ends mip and heuristic like their time limit (the
+    answer then says so: `feasible`, "stopped on request")."""
     from arrange.solver.rearrange.layout import Layout
 
     method = params.method
@@ -77,11 +81,13 @@ def solve_rearrangement(problem: Problem, params: SolveParams, t0: float, finish
     elif method == "bruteforce":
         ans = _bruteforce(problem)
     elif method == "heuristic":
-        ans = _heuristic(layout, params, deadline)
+        ans = _heuristic(layout, params, deadline, control)
     elif method == "mip":
-        ans = _mip(layout, params, deadline)
+        ans = _mip(layout, params, deadline, control)
     else:  # pragma: no cover - SolveParams checks the method
         raise SolverError(f"method {method!r} is not available")
+    if stopped(control) and ans.status == "feasible":
+        ans = _Answer(ans.tour, ans.status, ans.bound, STOPPED, ans.stats)
     return finish(problem, ans.tour, ans.status, ans.bound, t0, method, ans.message, ans.stats)
 
 
@@ -104,35 +110,39 @@ def _bruteforce(problem: Problem) -> _Answer:
     return _Answer(res.tour, "optimal", res.cost, "", stats)
 
 
-def start_plan(layout: Layout, deadline: float | None, seed: int = 0) -> Tour | None:
-    """The greedy plan improved by iterated local search from `seed` (None when the greedy finds none)."""
+def start_plan(layout: Layout, deadline: float | None, seed: int = 0,
+               control: SolveControl | None = None) -> Tour | None:
+    """The greedy plan improved by iterated local search from `seed` (None when the greedy finds none); a stop
+    request through `control` ends the search like the deadline."""
     from arrange.solver.rearrange.greedy import greedy_plan
     from arrange.solver.rearrange.improve import improve
 
     tour = greedy_plan(layout)
     if tour is None:
         return None
-    return improve(layout, tour, deadline, seed=seed)
+    return improve(layout, tour, deadline, seed=seed, control=control)
 
 
-def _heuristic(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
+def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, control: SolveControl | None) -> _Answer:
     from arrange.solver.rearrange.events import EventModel
     from arrange.solver.rearrange.mip import root_bound
 
-    tour = start_plan(layout, _share(deadline, 0.5), params.seed)
+    tour = start_plan(layout, _share(deadline, 0.5), params.seed, control)
     k = buffer_uses(layout.problem, params)
     model = EventModel(layout, k)
     # the smaller of two LP bounds: the direct plans', and the plans' that pass an item through a buffer
-    bound, stats = root_bound(EventModel(layout, 0) if k > 0 else model, params, deadline)
+    bound, stats = root_bound(EventModel(layout, 0) if k > 0 else model, params, deadline, control=control,
+                              stage="bound of the plans without buffers")
     passing = model.passing_row() if k > 0 else None
     if passing is not None:
-        bound = min(bound, root_bound(model, params, deadline, max_rounds=PASS_ROUNDS, extra_rows=[passing])[0])
+        bound = min(bound, root_bound(model, params, deadline, max_rounds=PASS_ROUNDS, extra_rows=[passing],
+                                      control=control, stage="bound of the plans through a buffer")[0])
     bound = max(bound, layout.simple_bound())
     if tour is None:
         # the greedy's assignment left a cycle without a buffer: ask the model for any plan in the time left
         from arrange.solver.rearrange.mip import solve_events
 
-        res = solve_events(model, params, None, deadline)
+        res = solve_events(model, params, None, deadline, control=control, stage="a first plan")
         if res.tour is None:
             status: Status = "infeasible" if res.infeasible else "error"
             return _Answer(None, status, res.bound, "heuristic: no plan found", stats)
@@ -156,7 +166,7 @@ def _share(deadline: float | None, share: float) -> float | None:
     return now + share * (deadline - now)
 
 
-def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer:
+def _mip(layout: Layout, params: SolveParams, deadline: float | None, control: SolveControl | None) -> _Answer:
     """Every plan passes some item through a buffer spot or none, and the two kinds are bounded apart. First the
     passing plans: the full model with "some copy visited" (LP cut rounds only; a pass costs a move more, so
     their bound often clears the start plan at once). Then the direct plans: the model without buffer copies
@@ -172,7 +182,7 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
     k = buffer_uses(layout.problem, params)
     by_work = params.node_limit is not None
     budget = _share(deadline, START_SHARE_WORK if by_work else START_SHARE)
-    start = start_plan(layout, budget, params.seed) if params.warm_start else None
+    start = start_plan(layout, budget, params.seed, control) if params.warm_start else None
     best = math.inf if start is None else check(layout.problem, start).cost
     stats: dict[str, float] = {"buffer_uses": float(k)}
     scope = f"each item moves at most twice, each placeholder holds at most {k} item(s) in passing"
@@ -182,14 +192,16 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
     if passing is not None:
         now = time.perf_counter()
         pass_bound, lp = root_bound(full, params, deadline if by_work else _share(deadline, PASS_SHARE),
-                                    max_rounds=PASS_ROUNDS, extra_rows=[passing], enough=best)
+                                    max_rounds=PASS_ROUNDS, extra_rows=[passing], enough=best, control=control,
+                                    stage="plans through a buffer")
         stats["pass_bound"] = pass_bound
         stats["pass_lp_rounds"] = lp["lp_rounds"]
         stats["pass_seconds"] = time.perf_counter() - now
     cleared = closes(best, pass_bound, params.rel_gap) if math.isfinite(best) else math.isinf(pass_bound)
     if k == 0 or cleared:
         res = solve_events(EventModel(layout, 0) if k > 0 else full, params, start, deadline,
-                           max_nodes=params.node_limit, cutoff=best)
+                           max_nodes=params.node_limit, cutoff=best, control=control,
+                           stage="plans without buffers" if k > 0 else "all plans", cap=pass_bound)
         stats.update(res.stats)
         stats["passing_cleared"] = float(k > 0)
         stats["direct_proven"] = float(res.proven)
@@ -212,13 +224,15 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None) -> _Answer
         start = res.tour if res.tour is not None and res.cost < best - 1e-9 else start
     else:
         direct = solve_events(EventModel(layout, 0), params, start, _share(deadline, DIRECT_SHARE),
-                              max_nodes=params.node_limit, cutoff=best)
+                              max_nodes=params.node_limit, cutoff=best, control=control,
+                              stage="plans without buffers", cap=pass_bound)
         stats["direct_proven"] = float(direct.proven)
         stats["direct_cleared"] = float(direct.cleared)
         direct_bound = math.inf if direct.infeasible else direct.bound
         if direct.tour is not None and direct.cost < best - 1e-9:
             start = direct.tour
-    res = solve_events(full, params, start, deadline, max_nodes=params.node_limit)
+    res = solve_events(full, params, start, deadline, max_nodes=params.node_limit, control=control,
+                       stage="all plans")
     stats.update(res.stats)
     if res.infeasible:
         return _Answer(None, "infeasible", math.inf, f"no plan in which {scope}", stats)

@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 
+from arrange.solver.control import SolveControl, stopped
 from arrange.solver.rearrange.layout import Layout
 from arrange.solver.types import Move, Tour
 
@@ -185,9 +187,9 @@ def apply(plan: Plan, kind: int, a: int, b: int, c: int) -> Plan:
     return new
 
 
-def _descend(sim: Sim, plan: Plan, cost: float, deadline: float | None) -> tuple[Plan, float]:
+def _descend(sim: Sim, plan: Plan, cost: float, out_of_time: Callable[[], bool]) -> tuple[Plan, float]:
     """Best-improvement descent to a local optimum of all four neighbourhoods."""
-    while deadline is None or time.perf_counter() <= deadline:
+    while not out_of_time():
         for kind, a, b, c in candidates(sim, plan)[1].tolist():
             cand = apply(plan, kind, a, b, c)
             value = sim.cost(cand)
@@ -233,10 +235,10 @@ def _perturb(sim: Sim, plan: Plan, rng: np.random.Generator) -> Plan | None:
 
 
 def improve(layout: Layout, tour: Tour, deadline: float | None = None, kicks: int | None = None,
-            seed: int = 0) -> Tour:
+            seed: int = 0, control: SolveControl | None = None) -> Tour:
     """A plan at least as cheap as `tour`: a descent, then `kicks` perturbations of the best plan (None: KICKS,
     or KICKS_PER_MOVE per move if fewer) each followed by a descent (stopped early by `deadline`, a
-    `time.perf_counter()` value)."""
+    `time.perf_counter()` value, or a stop request through `control`, which sees the best cost as progress)."""
     sim = Sim(layout)
     plan = [(mv.item, mv.placeholder) for mv in tour]
     cost = sim.cost(plan)
@@ -244,9 +246,9 @@ def improve(layout: Layout, tour: Tour, deadline: float | None = None, kicks: in
         return tour
 
     def out_of_time() -> bool:
-        return deadline is not None and time.perf_counter() > deadline
+        return (deadline is not None and time.perf_counter() > deadline) or stopped(control)
 
-    best, best_cost = _descend(sim, plan, cost, deadline)
+    best, best_cost = _descend(sim, plan, cost, out_of_time)
     rng = np.random.default_rng(seed)
     if kicks is None:
         kicks = min(KICKS, KICKS_PER_MOVE * len(best))
@@ -257,7 +259,9 @@ def improve(layout: Layout, tour: Tour, deadline: float | None = None, kicks: in
         value = sim.cost(cand)
         if value is None:  # pragma: no cover - every perturbation is simulated before it is kept
             continue
-        cand, value = _descend(sim, cand, value, deadline)
+        cand, value = _descend(sim, cand, value, out_of_time)
         if value < best_cost - GAIN:
             best, best_cost = cand, value
+        if control is not None:
+            control.update("local search from the greedy plan", incumbent=best_cost)
     return tuple(Move(i, q) for i, q in best)

@@ -17,6 +17,7 @@ import highspy
 import numpy as np
 
 from arrange.solver.check import check
+from arrange.solver.control import SolveControl
 from arrange.solver.highs import MS, interrupt_at, new_highs, time_left
 from arrange.solver.rearrange.events import EventModel
 from arrange.solver.rearrange.flowcuts import separate_flows
@@ -173,23 +174,40 @@ def _lp_cuts(model: EventModel, x: np.ndarray) -> list:
 def solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
                  extra_rows: list[tuple[list[int], list[float], float, float]] | None = None,
                  max_lp_rounds: int = 60, max_mip_rounds: int = 200, mtz: bool = True,
-                 max_nodes: int | None = None, cutoff: float = math.inf) -> EventResult:
+                 max_nodes: int | None = None, cutoff: float = math.inf, control: SolveControl | None = None,
+                 stage: str = "", cap: float = math.inf) -> EventResult:
     """Solve the model to proven optimality, or until `deadline` (a `time.perf_counter()` value) or until
     HiGHS has searched `max_nodes` branch-and-bound nodes over all its runs (a limit of work, not of time).
     `cutoff`: the cost of a plan known outside the model; once the bound reaches it the solve stops, since no
-    plan of the model is cheaper (`EventResult.cleared`)."""
+    plan of the model is cheaper (`EventResult.cleared`). `control`: a stop request ends the solve like the
+    deadline; progress of `stage` is reported with bounds of at most `cap` (the bound of the plans outside
+    the model, so that the bound reported holds for the whole problem)."""
     s = _Solver(model, params, extra_rows, mtz)
-    unwatch = interrupt_at(s.h, deadline)
+    unwatch = interrupt_at(s.h, deadline, control, f"{stage}: branch and bound", cap)
     try:
         return _solve_events(model, params, incumbent, deadline, s, max_lp_rounds, max_mip_rounds, max_nodes,
-                             cutoff)
+                             cutoff, _Report(control, stage, cap))
     finally:
         unwatch()
 
 
+@dataclass(frozen=True)
+class _Report:
+    """Progress of one model's solve: the stage's name and the cap on its bounds (see `solve_events`)."""
+
+    control: SolveControl | None
+    stage: str
+    cap: float
+
+    def __call__(self, what: str, incumbent: float, bound: float) -> None:
+        if self.control is not None:
+            self.control.update(f"{self.stage}: {what}", incumbent if math.isfinite(incumbent) else None,
+                                min(bound, self.cap) if math.isfinite(bound) else None)
+
+
 def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None, deadline: float | None,
                   s: _Solver, max_lp_rounds: int, max_mip_rounds: int, max_nodes: int | None,
-                  cutoff: float) -> EventResult:
+                  cutoff: float, report: _Report) -> EventResult:
     problem = model.layout.problem
     stats = {"arcs": float(model.n_arcs), "nodes": float(model.n_nodes), "cuts": 0.0, "lp_rounds": 0.0,
              "mip_solves": 0.0, "mip_nodes": 0.0}
@@ -210,7 +228,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
     t0 = time.perf_counter()
     pending = False  # cuts added since the last LP solve
     for _ in range(max_lp_rounds):
-        if not time_left(h, deadline):
+        if not time_left(h, deadline, control=report.control):
             break
         h.run()
         pending = False
@@ -226,6 +244,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
         x_lp = s.values()
         lp_value = float(h.getInfo().objective_function_value)
         bound = max(bound, lp_value)
+        report(f"LP round {int(stats['lp_rounds'])}", best_cost, bound)
         if (math.isfinite(cutoff) and closes(cutoff, bound, params.rel_gap)
                 and not (best_x is not None and best_cost < cutoff)):
             stats["lp_seconds"] = time.perf_counter() - t0
@@ -237,7 +256,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
             break
         s.add_cuts(cuts)
         pending = True
-    if pending and time_left(h, deadline):
+    if pending and time_left(h, deadline, control=report.control):
         # the round limit ended the loop with that round's cuts added: solve once more, so that the reduced
         # costs and the tight rows below are those of the LP with every cut
         h.run()
@@ -261,7 +280,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
     message = ""
     use_start = True
     for _ in range(max_mip_rounds):
-        if not time_left(h, deadline):
+        if not time_left(h, deadline, control=report.control):
             message = "time limit reached"
             break
         if max_nodes is not None:
@@ -311,6 +330,7 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
                 c = model_cost(x)
                 if c < best_cost - TOL:
                     best_tour, best_x, best_cost = tour, x, c
+                    report("branch and bound", best_cost, bound)
         if st == MS.kOptimal and x is not None:
             if best_cost < run_bound - 1e-7 * max(1.0, abs(run_bound)):
                 use_start = False  # a tour cheaper than the run's own bound: distrust the run, solve again
@@ -345,16 +365,31 @@ def _solve_events(model: EventModel, params: SolveParams, incumbent: Tour | None
 
 def root_bound(model: EventModel, params: SolveParams, deadline: float | None, max_rounds: int = 60,
                extra_rows: list[tuple[list[int], list[float], float, float]] | None = None,
-               enough: float = math.inf) -> tuple[float, dict[str, float]]:
+               enough: float = math.inf, control: SolveControl | None = None,
+               stage: str = "") -> tuple[float, dict[str, float]]:
     """The LP bound of the model (with `extra_rows`) after cut rounds, within `deadline`, stopping once it
-    reaches `enough`; -inf when no LP round finished, inf when the LP is infeasible."""
+    reaches `enough` or at a stop request through `control` (which sees the rounds as `stage`, without their
+    bound: the rows may leave plans out); -inf when no LP round finished, inf when the LP is infeasible."""
     s = _Solver(model, params, extra_rows, mtz=False)
+    h = s.h
+    unwatch = interrupt_at(h, None, control) if control is not None else None
+    try:
+        return _root_rounds(model, s, deadline, max_rounds, enough, control, stage)
+    finally:
+        if unwatch is not None:
+            unwatch()
+
+
+def _root_rounds(model: EventModel, s: _Solver, deadline: float | None, max_rounds: int, enough: float,
+                 control: SolveControl | None, stage: str) -> tuple[float, dict[str, float]]:
     h = s.h
     bound = -math.inf
     rounds = 0
     for _ in range(max_rounds):
-        if not time_left(h, deadline):
+        if not time_left(h, deadline, control=control):
             break
+        if control is not None:
+            control.update(f"{stage}: LP round {rounds + 1}")
         h.run()
         if h.getModelStatus() == MS.kInfeasible:
             return math.inf, {"lp_rounds": float(rounds + 1)}
