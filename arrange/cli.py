@@ -148,8 +148,10 @@ def _read_problem(args: argparse.Namespace) -> Problem:
 def _table(problem: Problem, sol_dict: dict[str, object]) -> str:
     lines = []
     name = problem.name or "problem"
+    last = f"pick_cost {problem.pick_cost:g} per move" if problem.is_rearrangement else \
+        f"{len(problem.sections)} section(s)"
     lines.append(f"{name}: {problem.n_items} items, {problem.n_placeholders} placeholders, "
-                 f"{len(problem.types)} type(s), {len(problem.sections)} section(s)")
+                 f"{len(problem.types)} type(s), {last}")
     tour = sol_dict["tour"]
     assert isinstance(tour, list)
     if problem.is_rearrangement and sol_dict["status"] in ("optimal", "feasible"):

@@ -57,6 +57,7 @@ def test_solve_table_of_a_rearrangement(data_dir: Path, capsys: pytest.CaptureFi
     f = data_dir / "rearrange" / "tiny" / "rearrange_11_02.json"  # its optimum passes the queen through a spot
     assert main(["solve", str(f)]) == 0
     rows = capsys.readouterr().out.splitlines()
+    assert rows[0] == "rearrange_11_02: 3 items, 5 placeholders, 3 type(s), pick_cost 0.2 per move"
     assert rows[1].split() == ["step", "item", "type", "from", "to"]
     assert rows[2].split() == ["1", "2", "wq", "1", "4", "in", "passing"]
     assert rows[5].split() == ["4", "2", "wq", "4", "2"]
