@@ -1,12 +1,15 @@
 """Rearrangement benchmark, demo part: the chess demo from real games' positions and re-sorted trays, end to end.
 
     .venv/bin/python benchmarks/rearrange_demos.py [--seeds 3] [--resort-seeds 10] [--workers 2] [--games N]
+                                                   [--random N]
 
 Every game of data/rearrange/games (PGN, replayed with the `chess` package) is run in both directions -- reset
 (`arrange chess --from GAME.pgn`: the final position on the board, the captured pieces in storage, to the start)
 and set-up (`--from` the start `--target` the final position: the surplus pieces end in storage) -- with each
 seed; the start set up from storage (`--from empty`) and put away into it (`--from start --target empty`) with
-each seed; and `arrange pack --resort 3` with each re-sort seed. Per run: correct (perception and ground truth), wall
+each seed; and `arrange pack --resort 3` with each re-sort seed. `--random N` adds N positions reached by
+seeded random legal play (`random_position`: unlike the famous games', most of their pieces stand on squares
+of other pieces, captured ones anywhere), in both directions. Per run: correct (perception and ground truth), wall
 time, moves placed, tour cost against the greedy baseline, buffer moves (moves of an object that moves again
 later), and the arm's simulated time against the time the tour predicts ((legs + moves x pick_cost) at the
 calibrated speed, see benchmarks/pick_cost.md). Writes benchmarks/rearrange_demos.md (and .json).
@@ -18,6 +21,7 @@ import argparse
 import json
 import math
 import platform
+import random
 import statistics
 import sys
 import time
@@ -93,21 +97,39 @@ def _one(job: tuple[str, str, int, dict[str, object]]) -> Run:
                r.error)
 
 
+def random_position(k: int) -> str:
+    """The board after 20-80 plies of seeded random legal play from the start (position k): at each ply a
+    capture when one is legal with probability 0.3, else any legal move, never a promotion (the 32-piece set
+    holds every position); the game stops early at its end."""
+    import chess
+
+    rng = random.Random(k)
+    board = chess.Board()
+    for _ in range(rng.randint(20, 80)):
+        moves = [m for m in board.legal_moves if not m.promotion]
+        if not moves:
+            break
+        captures = [m for m in moves if board.is_capture(m)]
+        board.push(rng.choice(captures if captures and rng.random() < 0.3 else moves))
+    return board.board_fen()
+
+
 DIRECTIONS = ("reset", "set-up", "storage")
 GAME_RUNS = ("reset", "set-up")  # name endings of the runs from a game's position
 
 
-def jobs(seeds: int, resort_seeds: int, games: int | None,
-         kinds: tuple[str, ...] = DIRECTIONS) -> list[tuple[str, str, int, dict[str, object]]]:
+def jobs(seeds: int, resort_seeds: int, games: int | None, kinds: tuple[str, ...] = DIRECTIONS,
+         randoms: int = 0) -> list[tuple[str, str, int, dict[str, object]]]:
     files = sorted(datasets.path("rearrange", "games").glob("*.pgn"))[:games]
+    positions = [(f.stem, position_of_pgn(f.read_text(encoding="utf-8"), f.name)) for f in files]
+    positions += [(f"random_{k}", random_position(k)) for k in range(randoms)]
     out: list[tuple[str, str, int, dict[str, object]]] = []
-    for f in files:
-        final = position_of_pgn(f.read_text(encoding="utf-8"), f.name)
+    for stem, final in positions:
         for s in range(seeds):
             if "reset" in kinds:
-                out.append((f"{f.stem} reset", "chess", s, {"from_position": final, "target": START_FEN}))
+                out.append((f"{stem} reset", "chess", s, {"from_position": final, "target": START_FEN}))
             if "set-up" in kinds:
-                out.append((f"{f.stem} set-up", "chess", s, {"from_position": START_FEN, "target": final}))
+                out.append((f"{stem} set-up", "chess", s, {"from_position": START_FEN, "target": final}))
     if "storage" in kinds:
         for s in range(seeds):
             out.append(("start from storage", "chess", s, {"from_position": EMPTY_FEN, "target": START_FEN}))
@@ -117,16 +139,29 @@ def jobs(seeds: int, resort_seeds: int, games: int | None,
     return out
 
 
-def table(runs: list[Run], wall: float, workers: int) -> str:
+def table(runs: list[Run], wall: float, workers: int, command: str = "") -> str:
     chess = [r for r in runs if r.demo == "chess"]
     games = [r for r in chess if r.name.endswith(GAME_RUNS)]
     pack = [r for r in runs if r.demo == "pack"]
-    lines = ["# Rearrangement demos: real games' positions and re-sorted trays, end to end", "",
-             f"Chess: {len({r.name.split()[0] for r in games})} games (data/rearrange/games), reset to the start and "
-             "set up from the start, each with seeds "
-             f"{sorted({r.seed for r in games})}; the start set up from storage (an empty board) and put away into "
-             f"it, seeds {sorted({r.seed for r in chess if r not in games})}; pack: `--resort 3`, seeds "
-             f"{sorted({r.seed for r in pack})}. "
+    real = {r.name.split()[0] for r in games if not r.name.startswith("random_")}
+    rand = {r.name.split()[0] for r in games} - real
+    storage = [r for r in chess if r not in games]
+    parts = []
+    if real:
+        parts.append(f"{len(real)} games (data/rearrange/games)")
+    if rand:
+        parts.append(f"{len(rand)} positions of seeded random legal play (`random_position`)")
+    what = []
+    if parts:
+        what.append(f"Chess: {' and '.join(parts)}, reset to the start and set up from the start, each with seeds "
+                    f"{sorted({r.seed for r in games})}.")
+    if storage:
+        what.append(f"The start set up from storage (an empty board) and put away into it, seeds "
+                    f"{sorted({r.seed for r in storage})}.")
+    if pack:
+        what.append(f"Pack: `--resort 3`, seeds {sorted({r.seed for r in pack})}.")
+    lines = ["# Rearrangement demos, end to end", "",
+             " ".join(what) + " "
              f"pick_cost {BOARD_PICK_COST} m on the board (benchmarks/pick_cost_board.md), {TRAY_PICK_COST} m in the "
              "tray (benchmarks/pick_cost_tray.md), solver `mip` with the demos' limits per solve: "
              f"{DEMO_NODE_LIMIT} branch-and-bound nodes per phase (a plan that limit stops is the same on every "
@@ -172,8 +207,8 @@ def table(runs: list[Run], wall: float, workers: int) -> str:
                   f"{TRAY_PICK_COST} m per move)."]
     lines += ["", f"Machine: {platform.machine()}, Python {platform.python_version()}; the whole benchmark "
               f"{wall:.0f} s.",
-              "", "Reproduce: `.venv/bin/python benchmarks/rearrange_demos.py` (or `benchmarks/rearrange.py --part "
-              "demo`).", ""]
+              "", f"Reproduce: `.venv/bin/python benchmarks/rearrange_demos.py{command}` (or `benchmarks/rearrange.py "
+              f"--part demo{' --' + command if command else ''}`).", ""]
     return "\n".join(lines)
 
 
@@ -186,9 +221,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--directions", nargs="+", choices=DIRECTIONS, default=list(DIRECTIONS),
                     help="which chess runs: from a game's position (reset), to it (set-up), from and into storage "
                          "(storage); default all")
+    ap.add_argument("--random", type=int, default=0, metavar="N",
+                    help="also N positions of seeded random legal play, in the directions reset and set-up")
     ap.add_argument("--out", default=str(REPO / "benchmarks" / "rearrange_demos.md"))
     args = ap.parse_args(argv)
-    todo = jobs(args.seeds, args.resort_seeds, args.games, tuple(args.directions))
+    todo = jobs(args.seeds, args.resort_seeds, args.games, tuple(args.directions), args.random)
+    given = list(sys.argv[1:] if argv is None else argv)
+    command = "".join(f" {a}" for a in given)
     t0 = time.perf_counter()
     runs: list[Run] = []
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
@@ -197,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{r.name} seed {r.seed}: correct {r.correct}, {r.wall:.1f} s, {r.moves} moves, "
                   f"{r.buffer_moves} buffer, {r.status}", flush=True)
             # the table so far after every run, so that a stopped benchmark keeps what it measured
-            text = table(runs, time.perf_counter() - t0, args.workers)
+            text = table(runs, time.perf_counter() - t0, args.workers, command)
             if len(runs) < len(todo):
                 text += f"\nPartial: {len(runs)} of {len(todo)} runs so far.\n"
             write_text_atomic(Path(args.out), text)
