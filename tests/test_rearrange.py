@@ -574,3 +574,31 @@ def test_cli_infeasible_and_bad_files(tmp_path: Path, data_dir: Path):
     out = _cli("solve", str(data_dir / "rearrange" / "tiny" / "rearrange_11_08.json"), "--method", "greedy",
                "--node-limit", "3")
     assert out.returncode == 2 and "node_limit: only method 'mip'" in out.stderr and not out.stdout
+
+
+def test_contract_merges_moves_in_a_row_of_one_item():
+    """Two moves of one item in a row become one; both go when it comes back to its start spot; a move of
+    another item in between keeps them."""
+    from arrange.solver.rearrange.improve import contract
+
+    at = [15, -1, 2]
+    assert contract([(0, 7), (0, 2), (1, 3)], at) == [(0, 2), (1, 3)]
+    assert contract([(2, 4), (2, 5), (2, 2)], at) == []
+    assert contract([(2, 4), (1, 2), (2, 2)], at) == [(2, 4), (1, 2), (2, 2)]
+    assert contract([(1, 4), (1, 5), (1, 6)], at) == [(1, 6)]
+
+
+def test_a_staging_cell_used_by_two_cycles_keeps_the_start_plan_in_the_model():
+    """Twelve items, two swaps (types a-b and c-d) and one staging cell as the only free spot: every plan passes
+    two items through it, more than the one pass per placeholder of the default model at this size. The model
+    gets the copies the start plan needs, so the mip answers with a plan (it answered no plan at all before)."""
+    spot_type = ["b", "a", "d", "c"] + ["a", "b", "c", "d"] * 2
+    phs = [Placeholder((0.3 + 0.05 * (k % 4), -0.1 + 0.05 * (k // 4)), t, fill=True) for k, t in enumerate(spot_type)]
+    phs.append(Placeholder((0.3, 0.1), "*", keep_empty=True))
+    item_type = ["a", "b", "c", "d"] * 3
+    items = [Item(phs[k].pos, t, at=k) for k, t in enumerate(item_type)]
+    p = Problem.create(items, phs, (0.25, 0.0), pick_cost=1.5)
+    sol = solve(p, SolveParams(time_limit=5.0))
+    assert sol.status in ("optimal", "feasible") and check(p, sol.tour).feasible
+    assert len(sol.tour) == 6 and sum(mv.placeholder == 12 for mv in sol.tour) == 2
+    assert sol.stats.counts["buffer_uses_max"] == 2.0

@@ -18,6 +18,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from arrange.problem import Problem
 from arrange.solver.control import STOPPED, SolveControl, stopped
 from arrange.solver.types import Solution, SolveParams, SolverError, Status, Tour
@@ -110,6 +112,16 @@ def _bruteforce(problem: Problem) -> _Answer:
     return _Answer(res.tour, "optimal", res.cost, "", stats)
 
 
+def passes(layout: Layout, tour: Tour) -> np.ndarray:
+    """How many items each placeholder holds in passing in `tour`: moves onto it by items that move again."""
+    last = {mv.item: k for k, mv in enumerate(tour)}
+    out = np.zeros(layout.m, dtype=np.int64)
+    for k, mv in enumerate(tour):
+        if last[mv.item] > k:
+            out[mv.placeholder] += 1
+    return out
+
+
 def start_plan(layout: Layout, deadline: float | None, seed: int = 0,
                control: SolveControl | None = None) -> Tour | None:
     """The greedy plan improved by iterated local search from `seed` (None when the greedy finds none); a stop
@@ -186,7 +198,17 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None, control: S
     best = math.inf if start is None else check(layout.problem, start).cost
     stats: dict[str, float] = {"buffer_uses": float(k)}
     scope = f"each item moves at most twice, each placeholder holds at most {k} item(s) in passing"
-    full = EventModel(layout, k)
+    uses: int | np.ndarray = k
+    if start is not None and params.buffer_uses is None:
+        # the model holds the start plan: a placeholder it passes more items through (a tray's one staging cell
+        # breaking every cycle) gets that many copies
+        need = passes(layout, start)
+        more = np.flatnonzero(need > k)
+        if len(more):
+            uses = np.maximum(need, k)
+            scope += " (" + ", ".join(f"placeholder {q}: {need[q]}" for q in more.tolist()) + ")"
+            stats["buffer_uses_max"] = float(need.max())
+    full = EventModel(layout, uses)
     passing = full.passing_row() if k > 0 else None
     pass_bound = math.inf  # no plan passes an item through a buffer
     if passing is not None:
@@ -210,7 +232,7 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None, control: S
             return _Answer(start, "optimal", min(res.bound, pass_bound, best),
                            f"optimal over plans in which {scope}", stats)
         if res.infeasible:
-            if math.isinf(pass_bound):
+            if math.isinf(pass_bound) and start is None:
                 return _Answer(None, "infeasible", math.inf, f"no plan in which {scope}", stats)
         elif res.tour is not None and closes(res.cost, pass_bound, params.rel_gap):
             bound = min(res.bound, pass_bound)
@@ -234,6 +256,10 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None, control: S
     res = solve_events(full, params, start, deadline, max_nodes=params.node_limit, control=control,
                        stage="all plans")
     stats.update(res.stats)
+    if (res.infeasible or res.tour is None) and start is not None:
+        # only with a `buffer_uses` that the start plan exceeds: the model left it out, but it stands
+        return _Answer(start, "feasible", layout.simple_bound(), f"the start plan, which lies outside the model "
+                       f"({scope}): no plan of the model found" + (f" ({res.message})" if res.message else ""), stats)
     if res.infeasible:
         return _Answer(None, "infeasible", math.inf, f"no plan in which {scope}", stats)
     if res.tour is None:

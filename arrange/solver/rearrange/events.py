@@ -74,8 +74,10 @@ class FlowCut:
 class EventModel:
     """Nodes, arcs, visit columns and base rows of one problem; maps between column vectors and tours."""
 
-    def __init__(self, layout: Layout, buffer_uses: int, travel_weight: float = 1.0,
+    def __init__(self, layout: Layout, buffer_uses: int | np.ndarray, travel_weight: float = 1.0,
                  move_weight: float | None = None) -> None:
+        """`buffer_uses`: K_q, how many items a placeholder may hold in passing (one number for all, or one per
+        placeholder)."""
         self.layout = layout
         p = layout.problem
         n, m = layout.n, layout.m
@@ -92,7 +94,7 @@ class EventModel:
         n_pass = passer.sum(axis=0)
         copies: list[tuple[int, int]] = []
         for q in np.flatnonzero(n_pass > 0).tolist():
-            for k in range(min(buffer_uses, int(n_pass[q]))):
+            for k in range(min(int(np.broadcast_to(buffer_uses, (m,))[q]), int(n_pass[q]))):
                 copies.append((q, k))
         self.final_spots = final_spots
         self.copies = copies

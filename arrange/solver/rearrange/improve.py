@@ -187,9 +187,35 @@ def apply(plan: Plan, kind: int, a: int, b: int, c: int) -> Plan:
     return new
 
 
+def contract(plan: Plan, at: list[int]) -> Plan:
+    """The plan with every two moves of one item in a row made one (onto a spot and straight off it again: the
+    second move's spot was free for the first already); both go when the item comes back to where it stood.
+    `at`: each item's start spot (-1: lying free)."""
+    out: Plan = []
+    origin: list[int] = []  # where the item of each kept move stood before it
+    where: dict[int, int] = dict(enumerate(at))
+    for i, q in plan:
+        if out and out[-1][0] == i:
+            before = origin.pop()
+            out.pop()
+            if before != q:
+                out.append((i, q))
+                origin.append(before)
+        else:
+            out.append((i, q))
+            origin.append(where[i])
+        where[i] = q
+    return out
+
+
 def _descend(sim: Sim, plan: Plan, cost: float, out_of_time: Callable[[], bool]) -> tuple[Plan, float]:
-    """Best-improvement descent to a local optimum of all four neighbourhoods."""
+    """Best-improvement descent to a local optimum of all four neighbourhoods, with moves in a row of one
+    item contracted (`contract`) whenever that is cheaper."""
     while not out_of_time():
+        short = contract(plan, sim.at)
+        if short != plan and (value := sim.cost(short)) is not None and value < cost - GAIN:
+            plan, cost = short, value
+            continue
         for kind, a, b, c in candidates(sim, plan)[1].tolist():
             cand = apply(plan, kind, a, b, c)
             value = sim.cost(cand)
