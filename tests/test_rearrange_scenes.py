@@ -3,6 +3,7 @@ storage, a tray left badly sorted; and the `--from` input (FEN, PGN) with its er
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from collections import Counter
@@ -12,8 +13,10 @@ import numpy as np
 import pytest
 
 from arrange.perceived import Piece, Pieces
+from arrange.pipeline import Seeds
 from arrange.scenes import chess, packing, task_of
 from arrange.scenes.board import BOARD
+from arrange.scenes.common import SceneError
 from arrange.scenes.problems import rearrangement_from_pieces
 from arrange.scenes.task import Stage
 
@@ -121,6 +124,27 @@ def test_resorted_tray_has_misplaced_objects_and_a_staging_cell() -> None:
     assert pp.problem.is_rearrangement and sum(it.at is not None for it in pp.problem.items) == 3
     plain = packing.sample(np.random.default_rng(4), packing.Config())
     assert not any(s.keep_empty for s in plain.slots)
+
+
+def test_resort_draws_whenever_the_classes_allow_it_and_else_says_how_many_can() -> None:
+    """Two classes: K misplaced objects need K compartments of the other class. Every K that some choice of
+    objects allows is drawn, each object in its own compartment of another class; a K beyond that is refused with the most that can, and why.
+    Before, the draw took its K objects at random first: `--objects 12 --classes 2 --resort 6 --seed 4` was
+    refused though 7 can stand out of class."""
+    for seed in range(10):
+        for k in (1, 6, 9, 12):
+            cfg = packing.Config(n_objects=12, n_classes=2, resort=k)
+            try:
+                spec = packing.sample(np.random.default_rng(Seeds.of(seed).scene), cfg)
+            except SceneError as e:
+                most = int(re.search(r"at most (\d+) of these 12 can \(", str(e)).group(1))  # type: ignore[union-attr]
+                assert most < k and "compartments" in str(e)
+                continue
+            by_pos = {(round(s.pos[0], 6), round(s.pos[1], 6)): s for s in spec.slots}
+            wrong = [by_pos[(round(o.pos[0], 6), round(o.pos[1], 6))] for o in spec.objects if o.pos[2] > 0]
+            assert len(wrong) == k == len({s.name for s in wrong}) == len(spec.extras["resorted"])  # type: ignore[arg-type]
+            stood = [o for o in spec.objects if o.pos[2] > 0]
+            assert all(s.type not in (o.type, "*") for s, o in zip(wrong, stood, strict=True))
 
 
 @pytest.mark.parametrize("args,words", [

@@ -154,22 +154,58 @@ def sample(rng: np.random.Generator, config: Config | None = None) -> SceneSpec:
 
 def _misplace(rng: np.random.Generator, objects: list[SceneObject], slots: tuple[Slot, ...],
               count: int) -> tuple[list[SceneObject], tuple[str, ...]]:
-    """Stand `count` objects (drawn) in compartments of other classes (drawn), as a tray left badly sorted."""
+    """Stand `count` objects (drawn) in compartments of other classes (drawn), as a tray left badly sorted.
+
+    Each draw keeps the rest possible (a compartment of another class for every object still to place), so
+    the draw fails only when no `count` objects can all stand out of class, and says by how many.
+    """
     out = list(objects)
+    cells = [s for s in slots if s.type != ANY_TYPE]
     chosen = sorted(int(k) for k in rng.choice(len(out), size=count, replace=False))
+    if _out_of_class(out, chosen, cells) < count:
+        chosen = _matchable_subset(rng, out, cells, count)
     taken: set[str] = set()
     where = []
-    for k in chosen:
+    for i, k in enumerate(chosen):
         ob = out[k]
-        free = [s for s in slots if s.type not in (ob.type, ANY_TYPE) and s.name not in taken]
-        if not free:
-            raise SceneError(f"packing.Config.resort: no compartment of another class left for object {k}")
-        s = free[int(rng.integers(len(free)))]
+        rest = chosen[i + 1:]
+        free = [s for s in cells if s.type != ob.type and s.name not in taken
+                and _out_of_class(out, rest, [c for c in cells if c.name not in taken and c.name != s.name])
+                == len(rest)]
+        s = free[int(rng.integers(len(free)))]  # never empty: a complete matching remains after every draw
         taken.add(s.name)
         where.append(s.name)
         out[k] = SceneObject(ob.type, (s.pos[0], s.pos[1], s.pos[2]), ob.yaw)
     return out, tuple(where)
 
+
+def _out_of_class(objects: Sequence[SceneObject], chosen: Sequence[int], cells: Sequence[Slot]) -> int:
+    """How many of the `chosen` objects can stand at once, each in its own compartment of another class."""
+    if not chosen or not cells:
+        return 0
+    from scipy.optimize import linear_sum_assignment
+    barred = np.array([[c.type == objects[k].type for c in cells] for k in chosen], dtype=float)
+    rows, cols = linear_sum_assignment(barred)
+    return int(np.sum(barred[rows, cols] == 0))
+
+
+def _matchable_subset(rng: np.random.Generator, objects: Sequence[SceneObject], cells: Sequence[Slot],
+                      count: int) -> list[int]:
+    """`count` objects drawn in a random order, each kept if the kept ones can still all stand out of class."""
+    most = _out_of_class(objects, range(len(objects)), cells)
+    if most < count:
+        have = Counter(o.type for o in objects)
+        room = Counter(c.type for c in cells)
+        listing = ", ".join(f"{t}: {have[t]} objects, {room[t]} compartments" for t in sorted(room))
+        raise SceneError(f"packing.Config.resort: {count} objects cannot all start in compartments of another "
+                         f"class; at most {most} of these {len(objects)} can ({listing})")
+    kept: list[int] = []
+    for k in (int(v) for v in rng.permutation(len(objects))):
+        if _out_of_class(objects, [*kept, k], cells) == len(kept) + 1:
+            kept.append(k)
+            if len(kept) == count:
+                break
+    return sorted(kept)
 
 
 @dataclass(frozen=True)
