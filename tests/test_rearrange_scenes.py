@@ -17,8 +17,9 @@ from arrange.pipeline import Seeds
 from arrange.scenes import chess, packing, task_of
 from arrange.scenes.board import BOARD
 from arrange.scenes.common import SceneError
-from arrange.scenes.problems import rearrangement_from_pieces
+from arrange.scenes.problems import NothingToMove, rearrangement_from_pieces
 from arrange.scenes.task import Stage
+from arrange.solver import SolveParams, solve
 
 SWAP = "4k3/8/8/8/8/8/8/3KQ3"  # white king on d1, queen on e1: the target swaps them
 OPERA = """[Event "Paris"]
@@ -126,11 +127,32 @@ def test_resorted_tray_has_misplaced_objects_and_a_staging_cell() -> None:
     assert not any(s.keep_empty for s in plain.slots)
 
 
+def test_a_lost_piece_leaves_empty_the_spot_no_piece_holds() -> None:
+    """Target rooks on a1 and b1, the one rook left stands on b1 (the other lost): a1 is the spot that cannot
+    be filled, and the rook stays. Before, the spots dropped were the last in slot order: b1, so the plan
+    carried the rook from b1 to a1."""
+    for king, moves in (("4k3", 0), ("3k4", 1)):  # the black king on its target square, or one square off
+        spec = _spec(f"{king}/8/8/8/8/8/8/1R2K3", "4k3/8/8/8/8/8/8/RR2K3")
+        seen = _pieces_of(spec).pieces
+        stored_rook = next(p for p in seen if p.type == "wr" and p.z == 0.0)
+        left = Pieces(tuple(p for p in seen if p is not stored_rook))
+        if not moves:
+            with pytest.raises(NothingToMove, match="a1 cannot be filled: no wr left to put there"):
+                rearrangement_from_pieces(spec, left, pick_cost=0.1)
+            continue
+        pp = rearrangement_from_pieces(spec, left, pick_cost=0.1)
+        assert pp.notes == ("a1 cannot be filled: no wr left to put there",)
+        names = [spec.slots[k].name for k in pp.slot_indices]
+        assert pp.problem.placeholders[names.index("b1")].fill and not pp.problem.placeholders[names.index("a1")].fill
+        answer = solve(pp.problem, SolveParams(method="mip"))
+        assert [pp.problem.items[m.item].type for m in answer.tour] == ["bk"]
+
+
 def test_resort_draws_whenever_the_classes_allow_it_and_else_says_how_many_can() -> None:
     """Two classes: K misplaced objects need K compartments of the other class. Every K that some choice of
-    objects allows is drawn, each object in its own compartment of another class; a K beyond that is refused with the most that can, and why.
-    Before, the draw took its K objects at random first: `--objects 12 --classes 2 --resort 6 --seed 4` was
-    refused though 7 can stand out of class."""
+    objects allows is drawn, each object in its own compartment of another class; a K beyond that is refused
+    with the most that can, and why. Before, the draw took its K objects at random first:
+    `--objects 12 --classes 2 --resort 6 --seed 4` was refused though 7 can stand out of class."""
     for seed in range(10):
         for k in (1, 6, 9, 12):
             cfg = packing.Config(n_objects=12, n_classes=2, resort=k)

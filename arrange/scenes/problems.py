@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from arrange.perceived import NothingToMove, PerceptionError, Piece, Pieces
@@ -111,18 +111,22 @@ def rearrangement_from_pieces(spec: SceneSpec, pieces: Pieces, pick_cost: float 
         used.append(p)
     if not items:
         raise NothingToMove("cannot plan: perception found no object")
-    # a target spot of a type with too few pieces (one was lost) cannot be filled: fill what can be, say so
+    # a target spot of a type with too few pieces (one was lost) cannot be filled: fill what can be, say so; the
+    # spots that hold such a piece already keep theirs (dropping one would move its piece to an empty one)
     have = Counter(it.type for it in items)
     must = [s.fill for s in slots]
+
+    def own_first(spots: Iterable[int], t: str) -> list[int]:
+        return sorted(spots, key=lambda k: (not (k in held and held[k].type == t), k))
+
     for t, n in (fill or {}).items():
-        mine = [k for k, s in enumerate(slots) if s.type == t and not s.keep_empty]
-        mine.sort(key=lambda k: (not (k in held and held[k].type == t), k))
+        mine = own_first((k for k, s in enumerate(slots) if s.type == t and not s.keep_empty), t)
         for k in mine[:n]:
             must[k] = True
     notes = []
     for t in sorted({s.type for s, f in zip(slots, must, strict=True) if f and s.type != ANY_TYPE}):
-        spots = [k for k, (s, f) in enumerate(zip(slots, must, strict=True)) if f and s.type == t]
-        for k in spots[have[t]:]:
+        spots = own_first((k for k, (s, f) in enumerate(zip(slots, must, strict=True)) if f and s.type == t), t)
+        for k in sorted(spots[have[t]:]):
             must[k] = False
             notes.append(f"{slots[k].name} cannot be filled: no {t} left to put there")
     notes += [f"{spec.slots[k].name} is left out: an unknown object lies there" for k in sorted(blocked)]
