@@ -29,6 +29,7 @@ from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
 from arrange.problem import ANY_TYPE, Item, Placeholder, Problem
+from arrange.recall import Seen, recall, remember
 from arrange.runs import (
     LAID_DOWN,
     STOOD_UP,
@@ -118,6 +119,8 @@ class _Run:
         self.round_moves: tuple[PickPlace, ...] = ()  # the pick-and-place steps of the round being executed
         self.travel_z = 0.0  # and its travel height
         self.hidden_above = max(k.height for k in spec.kinds.values()) + HIDDEN_ABOVE
+        self.memory: tuple[Seen, ...] = ()  # every typed object where it was last read (plans of strict runs)
+        self.recalled: set[tuple[float, float]] = set()  # blobs planned from memory (each noticed once)
 
     def later(self, st: PickPlace) -> tuple[PickPlace, ...]:
         """The round's moves after `st`."""
@@ -154,6 +157,7 @@ class _Run:
                 assert frame is not None
                 travel = st.travel_z if st.travel_z > 0 else self.travel_z
                 run_transit(self.world, self.arm, unpark_transit((st.pick[0], st.pick[1], travel)))
+        pieces = self.for_plan(pieces)
         there = any(math.hypot(p.xy[0] - st.pick[0], p.xy[1] - st.pick[1]) < PICK_MOVED
                     and (p.type == st.type or p.occluded) for p in pieces.pieces)
         if not there and not _hidden(frame, st.pick, self.hidden_above):
@@ -183,7 +187,8 @@ class _Run:
         failed: list[tuple[float, float]] = []
         cleared = 0
         for _ in range(2 * MAX_STAND_UPS + MAX_CLEARS):
-            lying = [u for u in pieces.unknown if (u.lying is not None or u.upside_down)
+            typed = self.for_plan(pieces).unknown  # a blob memory types leans where it stood: it is not lying
+            lying = [u for u in pieces.unknown if (u.lying is not None or u.upside_down) and u in typed
                      and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in failed)]
             if not lying:
                 break
@@ -325,8 +330,27 @@ class _Run:
             kind = self.spec.kinds.get(det.classification.label or "")
             if kind is not None and kind.yaw_period > 0:
                 self.yaws[det.pixel] = estimate_yaw(det, self.cam, kind)
+        if self.strict:
+            self.memory = remember(self.memory, pieces, self.yaws,
+                                   lambda s: _hidden(frame, (s.xy[0], s.xy[1], s.z), self.hidden_above))
         self.clock.add("perceive", time.perf_counter() - t0)
         return pieces
+
+    def for_plan(self, pieces: Pieces) -> Pieces:
+        """The reading a strict run plans from: an untyped blob where an object of its nearest type was read
+        before (left leaning by a neighbour's pick) is that object, with its remembered height and yaw."""
+        if not self.strict:
+            return pieces
+        out, found = recall(self.memory, pieces)
+        for u, s in found:
+            if s.yaw is not None:
+                self.yaws[u.pixel] = s.yaw
+            key = (round(u.xy[0], 2), round(u.xy[1], 2))
+            if key not in self.recalled:
+                self.recalled.add(key)
+                self.notice("reading", f"the object at ({u.xy[0]:.3f}, {u.xy[1]:.3f}) is no longer typed ({u.reason}):"
+                                       f" planned as the {s.type} read there before")
+        return out
 
     def park(self) -> None:
         """Move the arm behind its base (out of the overhead camera's view) and let things settle."""
@@ -635,7 +659,7 @@ def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: s
             pieces = run.stand_up(pieces, rnd, stage.section)
         if rnd > 0:
             reading = run.task.read(pieces)
-            if (last and reading.correct) or not _still_to_do(plan_spec, pieces, stage, run.task):
+            if (last and reading.correct) or not _still_to_do(plan_spec, run.for_plan(pieces), stage, run.task):
                 if last and not reading.correct and run.injector is not None:
                     run.notice("reading", "; ".join(reading.problems[:3]) + " (nothing the arm can do about it)")
                 break
@@ -645,7 +669,7 @@ def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: s
             if not run.strict:  # unknown blobs (a fallen object) stay in the verdict; strict plans go around them
                 pieces = Pieces(pieces.pieces, ())
         try:
-            pp = run.task.plan_problem(pieces, plan_spec, stage)
+            pp = run.task.plan_problem(run.for_plan(pieces), plan_spec, stage)
         except UnknownObjects as e:
             if stage.waits:
                 raise

@@ -243,6 +243,24 @@ def test_reset_after_a_short_game(tmp_path: Path) -> None:
     assert len([o for o in doc["objects"] if o["slot"] is not None]) == 32
 
 
+def test_a_cross_a_neighbours_pick_left_leaning_is_moved_as_the_cross_it_was(tmp_path: Path) -> None:
+    """Two classes, 6 objects in the other class's compartments: picking a cross between two full compartments
+    pushes the cross beside it onto a wall (16 degrees), where perception no longer types it. The run plans it as
+    the cross read there before, its grasp stands it up, and the tray ends correct by both readings. Before, the
+    plan went around it and it stayed in a cube's compartment."""
+    import json
+
+    from arrange.cli import main
+
+    code = main(["pack", "--objects", "12", "--classes", "2", "--resort", "6", "--seed", "4", "--out",
+                 str(tmp_path), "--quiet"])
+    doc = json.loads((tmp_path / "report.json").read_text())
+    fs = doc["final_state"]
+    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    recalled = [n["text"] for n in doc["notices"] if "planned as the yellow_cross read there before" in n["text"]]
+    assert len(recalled) == 1 and "no longer typed" in recalled[0]
+
+
 def test_a_board_already_in_its_target_has_nothing_to_move(tmp_path: Path) -> None:
     """--from the target itself: no move, exit 0, correct by both readings, and the summary and report.md say
     there was nothing to move rather than that the run stopped early."""
