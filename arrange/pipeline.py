@@ -332,7 +332,7 @@ class _Run:
                 self.yaws[det.pixel] = estimate_yaw(det, self.cam, kind)
         if self.strict:
             self.memory = remember(self.memory, pieces, self.yaws,
-                                   lambda s: _hidden(frame, (s.xy[0], s.xy[1], s.z), self.hidden_above))
+                                   lambda s: _hidden(frame, (*s.xy, s.piece.z), self.hidden_above))
         self.clock.add("perceive", time.perf_counter() - t0)
         return pieces
 

@@ -20,20 +20,25 @@ RECALL_DISTANCE = 0.008  # m: a leaning object's top view moves a few mm; one ly
 
 @dataclass(frozen=True)
 class Seen:
-    """A typed object as last read: its type, base centre (world xy), support z, height and yaw (None: round)."""
+    """A typed object as last read, and its yaw then (None: a round kind)."""
 
-    type: str
-    xy: tuple[float, float]
-    z: float
-    height: float
+    piece: Piece
     yaw: float | None
+
+    @property
+    def type(self) -> str:
+        return self.piece.type
+
+    @property
+    def xy(self) -> tuple[float, float]:
+        return self.piece.xy
 
 
 def remember(memory: tuple[Seen, ...], pieces: Pieces, yaws: Mapping[tuple[float, float], float],
              hidden: Callable[[Seen], bool]) -> tuple[Seen, ...]:
     """The memory after a reading: every typed object as read now; an earlier entry stays while an untyped blob
     stands where it was, or the view of its spot is `hidden` (the arm over it), and nothing typed stands there."""
-    now = tuple(Seen(p.type, p.xy, p.z, p.height, yaws.get(p.pixel)) for p in pieces.pieces)
+    now = tuple(Seen(p, yaws.get(p.pixel)) for p in pieces.pieces)
     kept = tuple(s for s in memory if not _near(s.xy, (p.xy for p in pieces.pieces))
                  and (_near(s.xy, (u.xy for u in pieces.unknown)) or hidden(s)))
     return now + kept
@@ -54,7 +59,8 @@ def recall(memory: tuple[Seen, ...], pieces: Pieces) -> tuple[Pieces, tuple[tupl
             left.append(u)
     if not found:
         return pieces, ()
-    more = tuple(Piece(s.type, u.xy, s.z, s.height, u.confidence, u.pixel) for u, s in found)
+    more = tuple(replace(s.piece, xy=u.xy, pixel=u.pixel, confidence=u.confidence, occluded=False)
+                 for u, s in found)
     return replace(pieces, pieces=pieces.pieces + more, unknown=tuple(left)), tuple(found)
 
 

@@ -29,7 +29,8 @@ def test_a_blob_where_an_object_of_its_guess_stood_is_that_object() -> None:
     out, found = recall(memory, later)
     assert [(u.xy, s.type, s.yaw) for u, s in found] == [((0.2115, 0.342), "yellow_cross", 0.15)]
     assert [p.type for p in out.pieces] == ["red_cube", "yellow_cross"] and out.pieces[1].xy == (0.2115, 0.342)
-    assert out.pieces[1].height == 0.03 and [u.xy for u in out.unknown] == [(0.5, 0.5)]
+    assert out.pieces[1].height == 0.03 and out.pieces[1].pixel == (9.0, 9.0)
+    assert [u.xy for u in out.unknown] == [(0.5, 0.5)]
 
 
 def test_what_memory_does_not_type() -> None:
