@@ -144,12 +144,12 @@ class _Run:
         frame = self.last_frame
         assert frame is not None
         slot = self.slot_named(st.slot)
-        if _hidden(frame, st.pick, self.hidden_above) or _hidden(frame, slot.pos, self.hidden_above):
+        if self.hides(frame, pieces, st.pick) or self.hides(frame, pieces, slot.pos):
             self.step_aside(st, slot)
             pieces = self.perceive()
             frame = self.last_frame
             assert frame is not None
-            if _hidden(frame, st.pick, self.hidden_above) or _hidden(frame, slot.pos, self.hidden_above):
+            if self.hides(frame, pieces, st.pick) or self.hides(frame, pieces, slot.pos):
                 self.notice("look", "the arm still hid them: it looked again from the park pose")
                 run_transit(self.world, self.arm, park_transit(PARK_SETTLE_STEPS))
                 pieces = self.perceive()
@@ -160,20 +160,23 @@ class _Run:
         pieces = self.for_plan(pieces)
         there = any(math.hypot(p.xy[0] - st.pick[0], p.xy[1] - st.pick[1]) < PICK_MOVED
                     and (p.type == st.type or p.occluded) for p in pieces.pieces)
-        if not there and not _hidden(frame, st.pick, self.hidden_above):
+        if not there and not self.hides(frame, pieces, st.pick):
             return f"the {st.type} to pick is no longer at ({st.pick[0]:.3f}, {st.pick[1]:.3f})"
         seen = _seen(pieces)
         picks: list[tuple[float, float, float]] = []
         for k, step in enumerate((st, *later)):
             picks.append(step.pick)  # what the moves up to this one take away leaves its spot free
             slot = self.slot_named(step.slot)
-            if k and _hidden(frame, slot.pos, self.hidden_above):
+            if k and self.hides(frame, pieces, slot.pos):
                 continue  # a later look sees it
             inside = [xy for xy in seen if slot.covers(xy)
                       and all(math.hypot(xy[0] - q[0], xy[1] - q[1]) >= PICK_MOVED for q in picks)]
             if inside:
                 return f"slot {slot.name} is no longer free"
         return ""
+
+    def hides(self, frame: Frame, pieces: Pieces, xyz: tuple[float, float, float]) -> bool:
+        return arm_hides(frame, pieces, xyz, self.hidden_above)
 
     def slot_named(self, name: str) -> Slot:
         return next(s for s in self.spec.slots if s.name == name)
@@ -474,6 +477,14 @@ HIDDEN_RADIUS = 0.04  # m, around a spot: the arm above any of it may hide or cu
 def _seen(pieces: Pieces) -> list[tuple[float, float]]:
     """Where every object of a reading stands, typed or not."""
     return [p.xy for p in pieces.pieces] + [u.xy for u in pieces.unknown]
+
+
+def arm_hides(frame: Frame, pieces: Pieces, xyz: tuple[float, float, float], above: float) -> bool:
+    """Whether the arm hides a spot in this frame (`pieces` read from it): something more than `above` over the
+    spot's samples (`_hidden`), or read as a blob that tall within HIDDEN_RADIUS of it (the arm between the
+    samples, which would pass for an unknown object in the spot)."""
+    return _hidden(frame, xyz, above) or any(
+        u.height > above and math.hypot(u.xy[0] - xyz[0], u.xy[1] - xyz[1]) < HIDDEN_RADIUS for u in pieces.unknown)
 
 
 def _hidden(frame: Frame, xyz: tuple[float, float, float], above: float) -> bool:

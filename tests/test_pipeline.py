@@ -116,3 +116,35 @@ def test_frame_world_calls_back_every_k_steps() -> None:
         w.step(7)
         assert w.steps == 32
     assert seen == [10, 20, 30]
+
+
+def test_the_arm_between_the_depth_samples_still_hides_a_spot() -> None:
+    """A 14 cm column 2 cm from a spot, which the depth samples of `_hidden` miss: perception reads it as an
+    unknown blob that tall, so the spot counts as hidden (the loop looks again) rather than as holding an unknown
+    object. A column as tall as an object, or a spot 10 cm away, is not hidden."""
+    import pybullet as pb
+
+    from arrange.perception import DetectParams, detect, locate
+    from arrange.pipeline import _hidden, arm_hides
+    from arrange.sim.camera import render
+    from arrange.sim.world import World
+
+    cam = overhead_camera()
+    spot = (0.40, 0.20, 0.0)
+    above = max(k.height for k in PACK_KINDS.values()) + 0.015  # as a packing run sets it
+    a = math.radians(225)
+    seen = []
+    for half_height in (0.07, 0.015):
+        with World() as w:
+            floor = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[1.0, 1.0, 0.05], physicsClientId=w.client)
+            pb.createMultiBody(0, -1, floor, basePosition=[0.4, 0.0, -0.05], physicsClientId=w.client)
+            col = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[0.008, 0.008, half_height],
+                                       rgbaColor=(0.9, 0.9, 0.9, 1.0), physicsClientId=w.client)
+            pb.createMultiBody(0, -1, col, basePosition=[spot[0] + 0.02 * math.cos(a), spot[1] + 0.02 * math.sin(a),
+                                                         half_height], physicsClientId=w.client)
+            frame = render(w, cam)
+        pieces = locate(detect(frame, DetectParams(classes=tuple(sorted(PACK_KINDS)))), cam)
+        assert len(pieces.unknown) == 1 and pieces.unknown[0].height == pytest.approx(2 * half_height, abs=0.003)
+        assert not _hidden(frame, spot, above)
+        seen.append((arm_hides(frame, pieces, spot, above), arm_hides(frame, pieces, (0.40, 0.30, 0.0), above)))
+    assert seen == [(True, False), (False, False)]

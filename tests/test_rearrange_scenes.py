@@ -261,6 +261,25 @@ def test_a_cross_a_neighbours_pick_left_leaning_is_moved_as_the_cross_it_was(tmp
     assert len(recalled) == 1 and "no longer typed" in recalled[0]
 
 
+def test_the_arm_in_view_beside_a_slot_is_not_an_object_in_it(tmp_path: Path) -> None:
+    """Two classes, 3 objects out of class: with the arm stepped aside over the tray, its hand read as a 14 cm
+    blob beside the next slots, between the depth samples that tell whether the arm hides a spot. Before, each
+    such look ended the round ("slot yellow_cross_0 is no longer free") and the run ran out of rounds with 7 of
+    12 moves left; now the arm counts as hiding the spot, the loop looks again from the park pose, and the tray
+    ends correct in one round."""
+    import json
+
+    from arrange.cli import main
+
+    code = main(["pack", "--objects", "12", "--classes", "2", "--resort", "3", "--seed", "4", "--out",
+                 str(tmp_path), "--quiet"])
+    doc = json.loads((tmp_path / "report.json").read_text())
+    fs = doc["final_state"]
+    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    assert not any("no longer free" in n["text"] for n in doc["notices"])
+    assert doc["repair_rounds"] == 0
+
+
 def test_a_board_already_in_its_target_has_nothing_to_move(tmp_path: Path) -> None:
     """--from the target itself: no move, exit 0, correct by both readings, and the summary and report.md say
     there was nothing to move rather than that the run stopped early."""
