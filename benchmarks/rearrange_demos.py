@@ -1,7 +1,7 @@
 """Rearrangement benchmark, demo part: the chess demo from real games' positions and re-sorted trays, end to end.
 
     .venv/bin/python benchmarks/rearrange_demos.py [--seeds 3] [--resort-seeds 10] [--workers 2] [--games N]
-                                                   [--random N]
+                                                   [--random N] [--dense-seeds N]
 
 Every game of data/rearrange/games (PGN, replayed with the `chess` package) is run in both directions -- reset
 (`arrange chess --from GAME.pgn`: the final position on the board, the captured pieces in storage, to the start)
@@ -9,7 +9,9 @@ and set-up (`--from` the start `--target` the final position: the surplus pieces
 seed; the start set up from storage (`--from empty`) and put away into it (`--from start --target empty`) with
 each seed; and `arrange pack --resort 3` with each re-sort seed. `--random N` adds N positions reached by
 seeded random legal play (`random_position`: unlike the famous games', most of their pieces stand on squares
-of other pieces, captured ones anywhere), in both directions. Per run: correct (perception and ground truth), wall
+of other pieces, captured ones anywhere), in both directions. `--dense-seeds N` adds crowded trays with each of N
+seeds: 12 objects of 2 classes with 3 to 7 of them out of class (most compartments full, the cells beside a pick
+held), and of 4 classes with 6, 9 and 12 out of class. Per run: correct (perception and ground truth), wall
 time, moves placed, tour cost against the greedy baseline, buffer moves (moves of an object that moves again
 later), and the arm's simulated time against the time the tour predicts ((legs + moves x pick_cost) at the
 calibrated speed, see benchmarks/pick_cost.md). Writes benchmarks/rearrange_demos.md (and .json).
@@ -118,8 +120,11 @@ DIRECTIONS = ("reset", "set-up", "storage")
 GAME_RUNS = ("reset", "set-up")  # name endings of the runs from a game's position
 
 
+DENSE = ((2, (3, 4, 5, 6, 7)), (4, (6, 9, 12)))  # crowded trays: (classes, objects out of class) of 12 objects
+
+
 def jobs(seeds: int, resort_seeds: int, games: int | None, kinds: tuple[str, ...] = DIRECTIONS,
-         randoms: int = 0) -> list[tuple[str, str, int, dict[str, object]]]:
+         randoms: int = 0, dense_seeds: int = 0) -> list[tuple[str, str, int, dict[str, object]]]:
     files = sorted(datasets.path("rearrange", "games").glob("*.pgn"))[:games]
     positions = [(f.stem, position_of_pgn(f.read_text(encoding="utf-8"), f.name)) for f in files]
     positions += [(f"random_{k}", random_position(k)) for k in range(randoms)]
@@ -136,13 +141,18 @@ def jobs(seeds: int, resort_seeds: int, games: int | None, kinds: tuple[str, ...
             out.append(("start into storage", "chess", s, {"from_position": START_FEN, "target": "empty"}))
     for s in range(resort_seeds):
         out.append(("pack resort 3", "pack", s, {"resort": 3}))
+    for classes, counts in DENSE:
+        for k in counts:
+            for s in range(dense_seeds):
+                out.append((f"pack {classes} classes resort {k}", "pack", s, {"n_classes": classes, "resort": k}))
     return out
 
 
 def table(runs: list[Run], wall: float, workers: int, command: str = "") -> str:
     chess = [r for r in runs if r.demo == "chess"]
     games = [r for r in chess if r.name.endswith(GAME_RUNS)]
-    pack = [r for r in runs if r.demo == "pack"]
+    pack = [r for r in runs if r.name == "pack resort 3"]
+    dense = [r for r in runs if r.demo == "pack" and r not in pack]
     real = {r.name.split()[0] for r in games if not r.name.startswith("random_")}
     rand = {r.name.split()[0] for r in games} - real
     storage = [r for r in chess if r not in games]
@@ -160,6 +170,10 @@ def table(runs: list[Run], wall: float, workers: int, command: str = "") -> str:
                     f"{sorted({r.seed for r in storage})}.")
     if pack:
         what.append(f"Pack: `--resort 3`, seeds {sorted({r.seed for r in pack})}.")
+    if dense:
+        what.append("Crowded trays: 12 objects, " + "; ".join(
+            f"{c} classes with `--resort` {', '.join(map(str, ks))}" for c, ks in DENSE)
+            + f", seeds {sorted({r.seed for r in dense})}.")
     lines = ["# Rearrangement demos, end to end", "",
              " ".join(what) + " "
              f"pick_cost {BOARD_PICK_COST} m on the board (benchmarks/pick_cost_board.md), {TRAY_PICK_COST} m in the "
@@ -171,7 +185,7 @@ def table(runs: list[Run], wall: float, workers: int, command: str = "") -> str:
                          ("chess set-up", [r for r in chess if r.name.endswith("set-up")]),
                          ("chess start from storage", [r for r in chess if r.name.endswith("from storage")]),
                          ("chess start into storage", [r for r in chess if r.name.endswith("into storage")]),
-                         ("pack resort 3", pack)):
+                         ("pack resort 3", pack), ("pack, crowded trays", dense)):
         if not group:
             continue
         walls = [r.wall for r in group]
@@ -186,6 +200,12 @@ def table(runs: list[Run], wall: float, workers: int, command: str = "") -> str:
                   + ", ".join(f"{s} {sum(r.status == s for r in group)}" for s in sorted({r.status for r in group})),
                   f"- tour against greedy: "
                   f"{100 * statistics.mean((r.cost - r.greedy) / r.greedy for r in group):+.2f} % on average", ""]
+        if group is dense:
+            names = list(dict.fromkeys(r.name for r in group))
+            counts = {n: (sum(r.correct for r in group if r.name == n), sum(r.name == n for r in group)) for n in names}
+            lines[-1:] = ["- correct by tray: " + ", ".join(
+                f"{n.removeprefix('pack ').replace(' resort', ', resort')}: {ok} / {k}"
+                for n, (ok, k) in counts.items()), ""]
     lines += ["## Every run", "",
               "| run | seed | correct | wall s | moves (placed) | buffer moves | tour m | greedy m | solve s | "
               "arm s | predicted s | error |", "|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---|"]
@@ -223,9 +243,12 @@ def main(argv: list[str] | None = None) -> int:
                          "(storage); default all")
     ap.add_argument("--random", type=int, default=0, metavar="N",
                     help="also N positions of seeded random legal play, in the directions reset and set-up")
+    ap.add_argument("--dense-seeds", type=int, default=0, metavar="N",
+                    help="also crowded trays (12 objects, 2 classes --resort 3..7, 4 classes --resort 6, 9, 12), "
+                         "N seeds each")
     ap.add_argument("--out", default=str(REPO / "benchmarks" / "rearrange_demos.md"))
     args = ap.parse_args(argv)
-    todo = jobs(args.seeds, args.resort_seeds, args.games, tuple(args.directions), args.random)
+    todo = jobs(args.seeds, args.resort_seeds, args.games, tuple(args.directions), args.random, args.dense_seeds)
     given = list(sys.argv[1:] if argv is None else argv)
     command = "".join(f" {a}" for a in given)
     t0 = time.perf_counter()
