@@ -190,8 +190,8 @@ class _Run:
         failed: list[tuple[float, float]] = []
         cleared = 0
         for _ in range(2 * MAX_STAND_UPS + MAX_CLEARS):
-            typed = self.for_plan(pieces).unknown  # a blob memory types leans where it stood: it is not lying
-            lying = [u for u in pieces.unknown if (u.lying is not None or u.upside_down) and u in typed
+            untyped = self.for_plan(pieces).unknown  # a blob memory types leans where it stood: it is not lying
+            lying = [u for u in pieces.unknown if (u.lying is not None or u.upside_down) and u in untyped
                      and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in failed)]
             if not lying:
                 break
