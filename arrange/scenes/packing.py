@@ -181,12 +181,10 @@ def _misplace(rng: np.random.Generator, objects: list[SceneObject], slots: tuple
 
 def _out_of_class(objects: Sequence[SceneObject], chosen: Sequence[int], cells: Sequence[Slot]) -> int:
     """How many of the `chosen` objects can stand at once, each in its own compartment of another class."""
-    if not chosen or not cells:
-        return 0
-    from scipy.optimize import linear_sum_assignment
-    barred = np.array([[c.type == objects[k].type for c in cells] for k in chosen], dtype=float)
-    rows, cols = linear_sum_assignment(barred)
-    return int(np.sum(barred[rows, cols] == 0))
+    from arrange.solver.matching import matching_size
+
+    return matching_size(np.array([[c.type != objects[k].type for c in cells] for k in chosen], dtype=bool)
+                         .reshape(len(chosen), len(cells)))
 
 
 def _matchable_subset(rng: np.random.Generator, objects: Sequence[SceneObject], cells: Sequence[Slot],

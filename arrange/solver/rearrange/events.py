@@ -93,8 +93,9 @@ class EventModel:
         passer = may_stand & (s[:, None] != np.arange(m)[None, :])
         n_pass = passer.sum(axis=0)
         copies: list[tuple[int, int]] = []
+        uses = np.broadcast_to(buffer_uses, (m,))
         for q in np.flatnonzero(n_pass > 0).tolist():
-            for k in range(min(int(np.broadcast_to(buffer_uses, (m,))[q]), int(n_pass[q]))):
+            for k in range(min(int(uses[q]), int(n_pass[q]))):
                 copies.append((q, k))
         self.final_spots = final_spots
         self.copies = copies
