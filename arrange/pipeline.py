@@ -621,7 +621,9 @@ def _fault_reports(run: _Run, correct: bool) -> tuple[FaultReport, ...]:
     out = []
     for d in run.injector.done:
         kinds = {"blind": ("frame",), "slip": ("move",)}.get(d.fault.kind, ("move", "reading", "frame"))
-        seen = next((n for n in run.notices if n.kind in kinds and n.sim_time >= d.sim_time), None)
+        seen = None
+        if d.applied:  # a fault the injector could not apply left the world as it was: what follows is not its doing
+            seen = next((n for n in run.notices if n.kind in kinds and n.sim_time >= d.sim_time), None)
         if not d.applied:
             handled = "nothing to handle: not applied"
         elif seen is None:

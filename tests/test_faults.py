@@ -178,3 +178,23 @@ def test_a_piece_dropped_on_its_head_is_turned_over_and_placed(tmp_path: Path) -
     assert "laid down" in outcomes and "stood up" in outcomes
     assert outcomes.index("laid down") < outcomes.index("stood up")
     assert "on its head laid down" in (tmp_path / "report.md").read_text()
+
+
+def test_a_fault_not_applied_is_never_counted_as_noticed() -> None:
+    """A knock the injector could not apply left the world as it was: a notice after it (a blob planned from
+    memory, a second look) is not its doing, so the report gives it no notice; an applied one keeps the first."""
+    from types import SimpleNamespace
+
+    from arrange.faults import Fault
+    from arrange.pipeline import _fault_reports
+    from arrange.runs import Notice
+    from arrange.sim.faults import InjectedFault
+
+    left = InjectedFault(Fault("knock", 2, 0), 2, 5.0, 3, "red_cube", None, None, "no free spot", applied=False)
+    pushed = InjectedFault(Fault("knock", 4, 1), 4, 9.0, 1, "red_cube", (0, 0, 0), (0.03, 0, 0), "pushed")
+    notices = [Notice(3, 7.5, "reading", "the object at (0.3, 0.2) is no longer typed"),
+               Notice(5, 11.0, "move", "slot red_cube_1 is no longer free")]
+    run = SimpleNamespace(injector=SimpleNamespace(done=[left, pushed]), notices=notices)
+    a, b = _fault_reports(run, correct=True)  # type: ignore[arg-type]
+    assert a.noticed is None and a.handled == "nothing to handle: not applied"
+    assert b.noticed == notices[1] and b.handled.startswith("the round stopped there")
