@@ -120,6 +120,18 @@ def test_more_fill_spots_than_items_is_infeasible_with_the_reason():
     assert sol.status == "infeasible" and "3 fill placeholders but only 2 items" in sol.message
 
 
+@pytest.mark.parametrize("method", ["mip", "heuristic", "greedy", "bruteforce"])
+def test_nothing_to_move_is_proven_by_every_method(data_dir: Path, method: str):
+    """A board where every item may stay: the empty plan meets the bound every plan meets, so each method
+    answers `optimal` with gap 0 (the greedy and the heuristic said `feasible` with no gap before)."""
+    ref = [f for f in sorted((data_dir / "rearrange" / "tiny").glob("*.json"))
+           if json.loads(f.read_text()).get("reference", {}).get("moves") == 0]
+    assert ref, "the references hold instances that need no move"
+    sol = solve(load(ref[0]), SolveParams(method=method))
+    assert sol.tour == () and sol.status == "optimal" and sol.cost == 0.0
+    assert sol.to_dict()["gap"] == 0.0 and sol.to_dict()["bound"] == 0.0
+
+
 # --- the checker -------------------------------------------------------------------------------------------
 
 def test_checker_accepts_a_plan_and_counts_pick_cost():

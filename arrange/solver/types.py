@@ -57,8 +57,9 @@ class Solution:
 
     @property
     def gap(self) -> float:
-        """Relative gap (cost - bound) / cost; 0 when proven optimal, inf without a tour."""
-        if not self.tour or not math.isfinite(self.cost):
+        """Relative gap (cost - bound) / cost; 0 when proven optimal, inf without a tour (an empty tour of a
+        rearrangement, every item left where it stands, is a tour)."""
+        if not math.isfinite(self.cost):
             return math.inf
         if self.status == "optimal":
             return 0.0

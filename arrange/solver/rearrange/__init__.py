@@ -90,7 +90,22 @@ def solve_rearrangement(problem: Problem, params: SolveParams, t0: float, finish
         raise SolverError(f"method {method!r} is not available")
     if stopped(control) and ans.status == "feasible":
         ans = _Answer(ans.tour, ans.status, ans.bound, STOPPED, ans.stats)
+    ans = _proven_by_simple_bound(problem, layout, ans)
     return finish(problem, ans.tour, ans.status, ans.bound, t0, method, ans.message, ans.stats)
+
+
+def _proven_by_simple_bound(problem: Problem, layout: Layout, ans: _Answer) -> _Answer:
+    """A plan that costs no more than the bound every plan meets (`Layout.simple_bound`; e.g. no move at all,
+    when every item may stay) is optimal whichever method found it, over all plans."""
+    from arrange.solver.check import check
+
+    if ans.tour is None or ans.status not in ("feasible", "optimal") or (ans.status == "optimal" and not ans.message):
+        return ans  # an unqualified proof says all there is to say
+    floor = layout.simple_bound()
+    cost = check(problem, ans.tour).cost
+    if cost > floor + 1e-9 * max(1.0, abs(floor)):
+        return ans
+    return _Answer(ans.tour, "optimal", floor, "proven: the plan meets the bound every plan meets", ans.stats)
 
 
 def _greedy(layout: Layout) -> _Answer:
