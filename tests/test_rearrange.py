@@ -228,6 +228,17 @@ def test_greedy_and_heuristic_tours_pass_the_checker():
                 assert sol.bound <= sol.cost + 1e-9
 
 
+def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it(data_dir: Path):
+    """rearrange_11_13: the greedy's assignment closes a cycle with no spot to pass through (greedy: error), so the
+    heuristic's plan is the mip model's first one, and it says so; that plan meets the root LP bound, so the
+    answer is `optimal` over the model's plans, as the mip's is (it said `feasible` with gap 0 before)."""
+    p = load(data_dir / "rearrange" / "tiny" / "rearrange_11_13.json")
+    assert solve(p, SolveParams(method="greedy")).status == "error"
+    sol = solve(p, SolveParams(method="heuristic"))
+    ref = solve(p, SolveParams(method="bruteforce"))
+    assert sol.status == "optimal" and abs(sol.cost - ref.cost) < 1e-9 and sol.gap == 0.0
+    assert sol.message.startswith("the mip model's first plan") and "optimal over plans in which" in sol.message
+
 def test_swap_needs_a_buffer_and_none_is_infeasible():
     """A two-piece swap costs three moves with a buffer square; without a free spot there is no plan."""
     sol = solve(_swap(), SolveParams(method="mip"))

@@ -151,6 +151,7 @@ def start_plan(layout: Layout, deadline: float | None, seed: int = 0,
 
 
 def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, control: SolveControl | None) -> _Answer:
+    from arrange.solver.check import check
     from arrange.solver.rearrange.events import EventModel
     from arrange.solver.rearrange.mip import root_bound
 
@@ -175,8 +176,19 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, cont
             return _Answer(None, status, res.bound, "heuristic: no plan found", stats)
         tour = res.tour
         bound = max(bound, res.bound)
-    return _Answer(tour, "feasible", bound, "local search from the greedy plan; bound: root LPs of the mip model "
-                   "(direct plans, plans through a buffer)", stats)
+        how = "the mip model's first plan (the greedy's assignment left a cycle without a buffer)"
+    else:
+        how = "local search from the greedy plan"
+    if check(layout.problem, tour).cost <= bound + 1e-9 * max(1.0, abs(bound)):
+        return _Answer(tour, "optimal", bound, f"{how}; optimal over plans in which {_scope(k)}: it meets the "
+                       "model's root LP bound", stats)
+    return _Answer(tour, "feasible", bound, f"{how}; bound: root LPs of the mip model (direct plans, plans through "
+                   "a buffer)", stats)
+
+
+def _scope(k: int) -> str:
+    """The plans the event model holds, with `k` passing copies a placeholder."""
+    return f"each item moves at most twice, each placeholder holds at most {k} item(s) in passing"
 
 
 DIRECT_SHARE = 0.4  # of the time left: the direct phase, when the passing plans' LP bound leaves them open
@@ -212,7 +224,7 @@ def _mip(layout: Layout, params: SolveParams, deadline: float | None, control: S
     start = start_plan(layout, budget, params.seed, control) if params.warm_start else None
     best = math.inf if start is None else check(layout.problem, start).cost
     stats: dict[str, float] = {"buffer_uses": float(k)}
-    scope = f"each item moves at most twice, each placeholder holds at most {k} item(s) in passing"
+    scope = _scope(k)
     uses: int | np.ndarray = k
     if start is not None and params.buffer_uses is None:
         # the model holds the start plan: a placeholder it passes more items through (a tray's one staging cell
