@@ -33,6 +33,7 @@ class Piece:
     confidence: float
     pixel: tuple[float, float]
     occluded: bool = False  # touches something too tall to be an object (e.g. the arm)
+    tilt: float = 0.0  # rad: how far its top leans from level (`Detection.top_tilt`; flat tops only mean a lean)
 
 
 @dataclass(frozen=True)

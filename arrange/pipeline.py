@@ -24,7 +24,7 @@ from arrange import verify
 from arrange.camera import CameraSpec, Frame, project
 from arrange.execute import ExecuteParams, StepLog, execute, run_stand_up, run_transit
 from arrange.faults import Fault, parse_faults, plan_faults
-from arrange.perceived import NothingToMove, PerceptionError, Pieces, UnknownObjects
+from arrange.perceived import NothingToMove, PerceptionError, Piece, Pieces, UnknownObjects
 from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
@@ -262,22 +262,55 @@ class _Run:
         if best is None:
             return None
         slot = self.spec.slots[best[1]]
+        outcome, after = self.move_one(pc, pieces, best[1], rnd, section, (
+            f"the {pc.type} at ({pc.xy[0]:.3f}, {pc.xy[1]:.3f}) stands in the way of gripping the object lying at "
+            f"({lying_xy[0]:.3f}, {lying_xy[1]:.3f}): moved to {slot.name}"))
+        return after if outcome == "placed" else None
+
+    def reseat(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
+        """Pick up and put back each object in a compartment of its own class that the camera does not read as
+        placed: its flat top leans (on a wall, on a neighbour's edge), or only memory types it (left leaning by a
+        neighbour's pick). A plan leaves such an object where it is; the grasp stands it up. Each spot is tried
+        once a round; returns the reading after the last."""
+        tried: list[tuple[float, float]] = []
+        index = {s.name: k for k, s in enumerate(self.spec.slots)}
+        for _ in range(MAX_STAND_UPS):
+            seen = {p.pixel for p in pieces.pieces}
+            planned = self.for_plan(pieces)
+            recalled = [(p, s.name) for p in planned.pieces if p.pixel not in seen
+                        for s in self.spec.slots if s.type == p.type and s.covers(p.xy)]
+            todo = [(p, name, why) for p, name, why in
+                    [(p, n, "leans in") for p, n in self.task.unsettled(planned)]
+                    + [(p, n, "is no longer typed in") for p, n in recalled]
+                    if name not in self.bad_slots and all(math.dist(p.xy, t) > PICK_MOVED for t in tried)]
+            if not todo:
+                break
+            p, name, why = todo[0]
+            tried.append(p.xy)
+            _, pieces = self.move_one(p, pieces, index[name], rnd, section, (
+                f"the {p.type} at ({p.xy[0]:.3f}, {p.xy[1]:.3f}) {why} its compartment {name}: picked up and "
+                f"put back"))
+        return pieces
+
+    def move_one(self, pc: Piece, pieces: Pieces, k: int, rnd: int, section: int, why: str) -> tuple[str, Pieces]:
+        """Carry the object `pc` of the reading `pieces` into slot k, outside the round's plan (noticed as `why`);
+        the move's outcome and the reading after it."""
+        slot = self.spec.slots[k]
         # every other object seen is an item too (each on a placeholder of its own where it stands), so that the
         # grasp keeps clear of the neighbours at the pick and at the place
-        rest = [p for p in pieces.pieces if p is not pc]
+        rest = [p for p in pieces.pieces if p.pixel != pc.pixel]
         items = tuple(Item((p.xy[0], p.xy[1]), p.type) for p in (pc, *rest))
         places = (Placeholder((slot.pos[0], slot.pos[1]), pc.type),
                   *(Placeholder((p.xy[0], p.xy[1]), p.type) for p in rest))
         prob = Problem(items, places, tuple(self.spec.start[:2]), tuple(self.spec.start[:2]))
         try:
-            plan = make_plan(prob, (Move(0, 0),), self.spec, placeholder_slots=(best[1],) * len(places),
+            plan = make_plan(prob, (Move(0, 0),), self.spec, placeholder_slots=(k,) * len(places),
                              pick_z=[p.z for p in (pc, *rest)],
                              item_yaw=[self.yaws.get(p.pixel, 0.0) for p in (pc, *rest)])
         except PlanError:
-            return None
+            return "no plan", pieces
         self.check_stop()
-        self.notice("move", f"the {pc.type} at ({pc.xy[0]:.3f}, {pc.xy[1]:.3f}) stands in the way of gripping the "
-                            f"object lying at ({lying_xy[0]:.3f}, {lying_xy[1]:.3f}): moved to {slot.name}")
+        self.notice("move", why)
         if self.parked:
             plan = plan.after(unpark_transit(plan.start))
             self.parked = False
@@ -290,7 +323,7 @@ class _Run:
             len(self.moves), rnd, section, -1, -1, slot.name, pc.type, (float(pc.xy[0]), float(pc.xy[1])), outcome,
             step.attempts if step is not None else 0, step.message if step is not None else "",
             step.sim_seconds if step is not None else 0.0))
-        return after if outcome == "placed" else None
+        return outcome, after
 
     def step_aside(self, st: PickPlace, slot: Slot) -> None:
         """Swing the arm about its base, at travel height, to the side farther from the next move's spots (the
@@ -670,6 +703,8 @@ def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: s
         if rnd > 0 and run.strict and any(u.lying is not None or u.upside_down for u in pieces.unknown):
             say(f"{prefix}stand up")
             pieces = run.stand_up(pieces, rnd, stage.section)
+        if rnd > 0:
+            pieces = run.reseat(pieces, rnd, stage.section)
         if rnd > 0:
             reading = run.task.read(pieces)
             if (last and reading.correct) or not _still_to_do(plan_spec, run.for_plan(pieces), stage, run.task):

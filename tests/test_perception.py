@@ -415,3 +415,54 @@ def test_view_dependent_cap_elongation_alone_does_not_rule_a_type_out() -> None:
     assert classify(np.array([0.085, 3.5]), cal).label == "k"
     tall = classify(np.array([0.095, 2.1]), cal)
     assert tall.label is None and "unlike" in tall.reason
+
+
+def test_a_leaning_flat_top_reads_its_tilt_and_the_tray_does_not_count_it_placed() -> None:
+    """Packing objects rendered in their compartments, some leaning (as on a wall): the plane through each top's
+    highest points reads the lean a little low (the band of 3 mm holds the upper part of a leaning top: 11-13
+    degrees read 9-11), an upright top under 2 degrees, and the tray's reading names the leans past 7 degrees and
+    lists their objects as unsettled (to be picked up and put back) while one of 4 passes."""
+    import pybullet as pb
+
+    from arrange.perception import DetectParams, detect, locate
+    from arrange.pipeline import prepare
+    from arrange.runs import DemoConfig
+    from arrange.scenes import task_of
+    from arrange.scenes.kinds import PACK_KINDS
+    from arrange.scenes.rig import overhead_camera
+    from arrange.sim.camera import render
+    from arrange.sim.scene import build
+    from arrange.sim.world import World
+
+    spec = prepare(DemoConfig(demo="pack", seed=0))
+    cam = overhead_camera()
+    slot_of_type = {}
+    for s in spec.slots:
+        slot_of_type.setdefault(s.type, s)
+    firsts = {}
+    for k, ob in enumerate(spec.objects):
+        firsts.setdefault(ob.type, k)
+    leans = dict(zip(sorted(firsts), (0.0, 4.0, 11.0, 13.0), strict=True))
+    with World() as w:
+        built = build(w, spec)
+        c = w.client
+        for t, k in firsts.items():  # each class's first object into the first compartment of its class
+            body, s, a = built.object_ids[k], slot_of_type[t], math.radians(leans[t])
+            kind = spec.kinds[t]
+            info = pb.getDynamicsInfo(body, -1, physicsClientId=c)
+            base = (s.pos[0], s.pos[1], s.pos[2] + 0.5 * kind.width * math.sin(a))
+            com, orn = pb.multiplyTransforms(base, pb.getQuaternionFromEuler((0.0, a, 0.0)), info[3], info[4])
+            pb.resetBasePositionAndOrientation(body, com, orn, physicsClientId=c)
+        frame = render(w, cam)
+    pieces = locate(detect(frame, DetectParams(classes=tuple(sorted(PACK_KINDS)))), cam)
+    task = task_of(spec)
+    for t in firsts:
+        s = slot_of_type[t]
+        (p,) = [p for p in pieces.pieces if s.covers(p.xy)]
+        assert p.type == t and 0.65 * leans[t] - 0.5 <= math.degrees(p.tilt) <= leans[t] + 1.0, (t, p.tilt)
+    others = [p for p in pieces.pieces if not any(s.covers(p.xy) for s in slot_of_type.values())]
+    assert others and max(math.degrees(p.tilt) for p in others) < 2.0
+    leaning = sorted(t for t, a in leans.items() if a > 7.0)
+    assert sorted(p.type for p, _ in task.unsettled(pieces)) == leaning
+    problems = [q for q in task.read(pieces).problems if " leans " in q]
+    assert sorted(q.split()[1] for q in problems) == leaning

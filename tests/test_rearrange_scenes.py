@@ -356,3 +356,20 @@ def test_a_plan_not_proven_says_why_in_the_summary_and_the_report(tmp_path: Path
     proven = replace(rec, solution=replace(stopped, status="optimal", bound=stopped.cost))
     assert stop_reason(replace(res, rounds=(proven,))) == ""
     assert "not proven" not in summary(replace(res, rounds=(proven,)), tmp_path, 1.0)
+
+
+@pytest.mark.slow
+def test_a_cross_left_leaning_in_its_own_compartment_is_picked_up_and_put_back(tmp_path: Path) -> None:
+    """30 objects, 15 out of class: the plan's last moves leave a cross leaning 12 degrees in its own compartment
+    (base on the wall's edge). Perception read it as placed while ground truth did not (not upright); now its
+    top's slope reads the lean, the repair round picks it up and puts it back, and both readings end correct."""
+    import json
+
+    from arrange.cli import main
+
+    code = main(["pack", "--objects", "30", "--resort", "15", "--seed", "1", "--out", str(tmp_path), "--quiet"])
+    doc = json.loads((tmp_path / "report.json").read_text())
+    fs = doc["final_state"]
+    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    reseated = [n["text"] for n in doc["notices"] if "picked up and put back" in n["text"]]
+    assert len(reseated) == 1 and "yellow_cross" in reseated[0] and "leans in its compartment" in reseated[0]

@@ -88,6 +88,7 @@ class Detection:
     occluded: bool = False
     points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)  # world x, y, height above
     # the support of every point (what tells an object lying on its side, see `perception.lying`)
+    top_tilt: float = 0.0  # rad: the slope of the plane through its highest points (a flat top leaning with it)
 
     @property
     def label(self) -> str | None:
@@ -242,6 +243,7 @@ def detect(frame: Frame, params: DetectParams | None = None) -> Detections:
             classification=cls[k],
             partial=bool(m["partial"][k]), occluded=bool(m["occluded"][k]),
             points=np.column_stack([pts[sl, :2], pts[sl, 2] - m["support"][k]]),
+            top_tilt=_top_tilt(pts[sl], float(m["support"][k] + m["top"][k])),
         ))
     items.sort(key=lambda t: (t.pixel[1], t.pixel[0]))
     return Detections(tuple(items), (w, h), table_b)
@@ -293,6 +295,21 @@ def _measure_all(frame, p, support, occ, table_b, ids, starts, ends, counts, den
     pixel = np.column_stack([np.bincount(dense, weights=uu, minlength=n), np.bincount(dense, weights=vv, minlength=n)])
     return {"features": feats, "top": top, "support": sz, "cap": cap, "base": base, "color": col / 255.0,
             "partial": partial, "occluded": occluded, "pixel": pixel / counts[:, None]}
+
+
+TILT_BAND = 0.003  # m: the points this close to an object's top make the plane whose slope is its top's tilt
+TILT_MIN_POINTS = 20
+
+
+def _top_tilt(pts: np.ndarray, top_z: float) -> float:
+    """The angle (rad) between the least-squares plane through an object's points within TILT_BAND of its top
+    and the horizontal; 0 with too few such points. A flat top standing upright reads under 2 degrees."""
+    sel = pts[pts[:, 2] > top_z - TILT_BAND]
+    if len(sel) < TILT_MIN_POINTS:
+        return 0.0
+    a = np.column_stack([sel[:, 0] - sel[:, 0].mean(), sel[:, 1] - sel[:, 1].mean()])
+    coef, *_ = np.linalg.lstsq(a, sel[:, 2] - sel[:, 2].mean(), rcond=None)
+    return float(math.atan(math.hypot(float(coef[0]), float(coef[1]))))
 
 
 def _elongation(xy: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:

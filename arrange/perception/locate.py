@@ -128,5 +128,6 @@ def locate(detections: Detections, camera: CameraSpec, calibration: Calibration 
                                          cls.confidence, det.partial, lying,
                                          cls.upside_down and not (det.partial or det.occluded)))
         else:
-            pieces.append(Piece(cls.label, xy, det.support_z, det.height, cls.confidence, det.pixel, det.occluded))
+            pieces.append(Piece(cls.label, xy, det.support_z, det.height, cls.confidence, det.pixel, det.occluded,
+                                det.top_tilt))
     return Pieces(tuple(pieces), tuple(unknown))

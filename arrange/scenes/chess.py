@@ -448,6 +448,9 @@ class ChessTask:
         return problem_from_pieces(spec, pieces, section=stage.section, region=stage.region,
                                    select=self.selector(pieces, spec.slots))
 
+    def unsettled(self, pieces: Pieces) -> tuple[tuple[Piece, str], ...]:
+        return ()  # a piece's top is not flat: its slope tells no lean
+
     def read(self, pieces: Pieces) -> Reading:
         rb = read_board(pieces, self.board)
         probs = list(board_differences(self.spec.target, rb.placement))

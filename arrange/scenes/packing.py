@@ -214,12 +214,18 @@ class SlotReading:
     outside: tuple[Piece, ...]
     unknown: tuple[UnknownObject, ...]
     conflicts: tuple[str, ...]
+    leaning: tuple[tuple[str, Piece], ...] = ()  # (slot name, piece) for pieces whose top leans past LEAN_LIMIT
+
+
+# a packing object's top is flat: one leaning past this (on a wall, on a neighbour's edge) is not placed; ground
+# truth counts 10 degrees as no longer upright, and an upright top reads under 2
+LEAN_LIMIT = math.radians(7.0)
 
 
 def read_slots(pieces: Pieces, slots: Sequence[Slot]) -> SlotReading:
     """Slot name -> perceived class for every slot; a second piece read in one slot is a conflict."""
     contents: dict[str, str | None] = {s.name: None for s in slots}
-    outside, conflicts = [], []
+    outside, conflicts, leaning = [], [], []
     for p in pieces.pieces:
         k = slot_of(p.xy, p.z, slots)
         if k is None:
@@ -230,7 +236,9 @@ def read_slots(pieces: Pieces, slots: Sequence[Slot]) -> SlotReading:
             conflicts.append(f"{name}: {contents[name]} and {p.type}")
             continue
         contents[name] = p.type
-    return SlotReading(contents, tuple(outside), pieces.unknown, tuple(conflicts))
+        if p.tilt > LEAN_LIMIT:
+            leaning.append((name, p))
+    return SlotReading(contents, tuple(outside), pieces.unknown, tuple(conflicts), tuple(leaning))
 
 
 def slot_differences(spec: SceneSpec, contents: dict[str, str | None]) -> tuple[str, ...]:
@@ -282,7 +290,12 @@ class PackTask:
         probs += [f"{p.type} outside the tray at ({p.xy[0]:.3f}, {p.xy[1]:.3f})" for p in rs.outside]
         probs += [f"unknown object at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {u.reason}" for u in rs.unknown]
         probs += [f"compartment {c}" for c in rs.conflicts]
+        probs += [f"the {p.type} in {name} leans {math.degrees(p.tilt):.0f} degrees" for name, p in rs.leaning]
         return Reading(dict(rs.contents), not probs, tuple(probs))
+
+    def unsettled(self, pieces: Pieces) -> tuple[tuple[Piece, str], ...]:
+        types = {s.name: s.type for s in self.spec.slots}
+        return tuple((p, name) for name, p in read_slots(pieces, self.spec.slots).leaning if types[name] == p.type)
 
     def read_truth(self, poses: Sequence[ObjectPose], extra: Sequence[tuple[str, ObjectPose]] = ()) -> Reading:
         types = [ob.type for ob in self.spec.objects] + [t for t, _ in extra]

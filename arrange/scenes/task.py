@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
-from arrange.perceived import Pieces
+from arrange.perceived import Piece, Pieces
 from arrange.scenes.spec import ObjectPose, SceneSpec, Slot
 
 if TYPE_CHECKING:
@@ -79,6 +79,11 @@ class Task(Protocol):
 
     def read(self, pieces: Pieces) -> Reading:
         """The state as perception reads it from one frame's pieces, checked against the target."""
+        ...
+
+    def unsettled(self, pieces: Pieces) -> tuple[tuple[Piece, str], ...]:
+        """Pieces in a slot of their own type that the reading does not count as placed (a packing object leaning
+        on a wall), with the slot's name: a plan would leave them where they are."""
         ...
 
     def read_truth(self, poses: Sequence[ObjectPose], extra: Sequence[tuple[str, ObjectPose]] = ()) -> Reading:
