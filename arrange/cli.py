@@ -494,9 +494,21 @@ def cmd_batch(args: argparse.Namespace) -> int:
 COMMANDS = {"solve": cmd_solve, "chess": cmd_demo, "pack": cmd_demo, "conveyor": cmd_demo, "batch": cmd_batch}
 
 
+def _innermost(parser: argparse.ArgumentParser, argv: Sequence[str]) -> argparse.ArgumentParser:
+    """The (sub)command parser that the words of `argv` lead to: `arrange batch pack ...` -> batch pack's."""
+    for word in argv:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if subs and word in subs[0].choices:
+            parser = subs[0].choices[word]
+    return parser
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # named by the command they were given to, with its usage (argparse names the top level)
+        _innermost(parser, argv).error(f"unrecognized arguments: {' '.join(extra)}")
     args.argv = argv
     try:
         return COMMANDS[args.command](args)

@@ -131,6 +131,22 @@ def test_bad_demo_flags_are_named_as_flags(tmp_path: Path, args: list[str], word
     assert not out.exists()
 
 
+@pytest.mark.parametrize("args, named, unknown", [
+    (["conveyor", "--resort", "2"], "arrange conveyor", "--resort 2"),
+    (["batch", "pack", "--seeds", "0", "--bogus"], "arrange batch pack", "--bogus"),
+])
+def test_an_unknown_flag_is_named_by_its_command(tmp_path: Path, args: list[str], named: str, unknown: str,
+                                                 capsys: pytest.CaptureFixture[str]):
+    """A flag the command does not take: the error and the usage are the command's (argparse alone names the
+    top level, "arrange: error", with its usage); exit 2, nothing written."""
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as e:
+        main([*args, "--out", str(out)])
+    cap = capsys.readouterr()
+    assert e.value.code == 2 and f"{named}: error: unrecognized arguments: {unknown}" in cap.err
+    assert f"usage: {named}" in cap.err and not out.exists()
+
+
 def test_progress_in_a_log_is_plain_lines(capsys: pytest.CaptureFixture[str]):
     """With stderr not a terminal, progress is a few whole lines: stages, every tenth move, misses, the last."""
     from types import SimpleNamespace
