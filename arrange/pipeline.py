@@ -24,7 +24,7 @@ from arrange import verify
 from arrange.camera import CameraSpec, Frame, project
 from arrange.execute import ExecuteParams, StepLog, execute, run_stand_up, run_transit
 from arrange.faults import Fault, parse_faults, plan_faults
-from arrange.perceived import NothingToMove, PerceptionError, Piece, Pieces, UnknownObjects
+from arrange.perceived import NothingToMove, PerceptionError, Piece, Pieces, UnknownObject, UnknownObjects
 from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
@@ -203,7 +203,7 @@ class _Run:
             except NoRoom as e:
                 if e.blocker is not None and cleared < MAX_CLEARS:
                     cleared += 1
-                    moved = self.clear_way(pieces, u.xy, e.blocker, rnd, section)
+                    moved = self.clear_way(pieces, u, e.blocker, rnd, section)
                     if moved is not None:
                         pieces = moved
                         continue
@@ -239,26 +239,22 @@ class _Run:
         self.last = pieces
         return pieces
 
-    def clear_way(self, pieces: Pieces, lying_xy: tuple[float, float], blocker: tuple[float, float], rnd: int,
+    def clear_way(self, pieces: Pieces, lying: UnknownObject, blocker: tuple[float, float], rnd: int,
                   section: int) -> Pieces | None:
         """Move the object standing in the way of gripping a lying one to the nearest free slot it may take at
-        least CLEAR_DISTANCE from the lying object; the reading after it, or None when the blocker is no typed
-        object, no slot is free or the move failed (the lying object is then left for a later round)."""
+        least CLEAR_DISTANCE from the lying object, or else (a crowded tray) to the nearest where it would not be
+        in the way; the reading after it, or None when the blocker is no typed object, no such slot is free or
+        the move failed (the lying object is then left for a later round)."""
+        lying_xy = lying.xy
         pc = min(pieces.pieces, key=lambda p: math.hypot(p.xy[0] - blocker[0], p.xy[1] - blocker[1]), default=None)
         if pc is None or math.hypot(pc.xy[0] - blocker[0], pc.xy[1] - blocker[1]) > 0.005:
             return None
         seen = _seen(pieces)
-        best: tuple[float, int] | None = None
-        for k, s in enumerate(self.spec.slots):
-            if s.keep_empty or s.fill or s.type not in (ANY_TYPE, pc.type) or s.name in self.bad_slots:
-                continue
-            if math.hypot(s.pos[0] - lying_xy[0], s.pos[1] - lying_xy[1]) < CLEAR_DISTANCE:
-                continue
-            if any(s.covers(xy, 0.005) for xy in seen):
-                continue
-            d = math.hypot(s.pos[0] - pc.xy[0], s.pos[1] - pc.xy[1])
-            if best is None or d < best[0]:
-                best = (d, k)
+        free = sorted((math.hypot(s.pos[0] - pc.xy[0], s.pos[1] - pc.xy[1]), k) for k, s in enumerate(self.spec.slots)
+                      if not (s.keep_empty or s.fill or s.type not in (ANY_TYPE, pc.type) or s.name in self.bad_slots
+                              or any(s.covers(xy, 0.005) for xy in seen)))
+        far = [c for c in free if math.dist(self.spec.slots[c[1]].pos[:2], lying_xy) >= CLEAR_DISTANCE]
+        best = far[0] if far else next((c for c in free if self._out_of_the_way(pieces, lying, pc, c[1])), None)
         if best is None:
             return None
         slot = self.spec.slots[best[1]]
@@ -266,6 +262,18 @@ class _Run:
             f"the {pc.type} at ({pc.xy[0]:.3f}, {pc.xy[1]:.3f}) stands in the way of gripping the object lying at "
             f"({lying_xy[0]:.3f}, {lying_xy[1]:.3f}): moved to {slot.name}"))
         return after if outcome == "placed" else None
+
+    def _out_of_the_way(self, pieces: Pieces, lying: UnknownObject, pc: Piece, k: int) -> bool:
+        """Whether, with `pc` standing in slot k instead, nothing it does blocks the grip on the lying object."""
+        at = self.spec.slots[k].pos
+        moved = replace(pc, xy=(float(at[0]), float(at[1])))
+        after = Pieces(tuple(moved if p is pc else p for p in pieces.pieces), pieces.unknown)
+        plan = plan_stand_up if lying.lying is not None else plan_lay_down
+        try:
+            plan(lying, after, self.spec)
+        except NoRoom as e:
+            return e.blocker is None or math.dist(e.blocker, moved.xy) > 0.005
+        return True
 
     def reseat(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
         """Pick up and put back each object in a compartment of its own class that the camera does not read as

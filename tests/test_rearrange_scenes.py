@@ -358,6 +358,25 @@ def test_a_plan_not_proven_says_why_in_the_summary_and_the_report(tmp_path: Path
     assert "not proven" not in summary(replace(res, rounds=(proven,)), tmp_path, 1.0)
 
 
+def test_in_a_crowded_tray_the_object_in_the_way_of_a_stand_up_moves_where_it_is_not(tmp_path: Path) -> None:
+    """Two classes, 7 objects out of class: a cross picked against its neighbours stays on the opened fingers
+    and falls on its side in the tray. The neighbour in the way of its stand-up had nowhere to go (every free
+    slot lies within 16 cm of the lying cross), so the run ended with it lying. Now the neighbour goes to the
+    nearest free slot where it is not in the fingers' or the hand's way, the cross is stood up and packed, and
+    both readings end correct."""
+    import json
+
+    from arrange.cli import main
+
+    code = main(["pack", "--objects", "12", "--classes", "2", "--resort", "7", "--seed", "7", "--out",
+                 str(tmp_path), "--quiet"])
+    doc = json.loads((tmp_path / "report.json").read_text())
+    fs = doc["final_state"]
+    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    cleared = [n["text"] for n in doc["notices"] if "stands in the way of gripping the object lying" in n["text"]]
+    assert len(cleared) == 1 and cleared[0].endswith("moved to yellow_cross_6")
+
+
 @pytest.mark.slow
 def test_a_cross_left_leaning_in_its_own_compartment_is_picked_up_and_put_back(tmp_path: Path) -> None:
     """30 objects, 15 out of class: the plan's last moves leave a cross leaning 12 degrees in its own compartment
