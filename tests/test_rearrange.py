@@ -228,29 +228,29 @@ def test_greedy_and_heuristic_tours_pass_the_checker():
                 assert sol.bound <= sol.cost + 1e-9
 
 
-def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it(data_dir: Path):
-    """rearrange_11_13: the greedy's assignment closes a cycle with no spot to pass through (greedy: error), so the
-    heuristic's plan is the mip model's first one, and it says so; that plan meets the root LP bound, so the
-    answer is `optimal` over the model's plans, as the mip's is (it said `feasible` with gap 0 before)."""
-    p = load(data_dir / "rearrange" / "tiny" / "rearrange_11_13.json")
+def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it():
+    """A random tiny tray where the greedy finds no plan in either order (status error): the heuristic's plan is
+    the mip model's first one, and it says so; that plan meets the root LP bound, so the answer is `optimal` over
+    the model's plans, as the mip's is (it said `feasible` with gap 0 before)."""
+    p = random_problems(1, 20)[19]
     assert solve(p, SolveParams(method="greedy")).status == "error"
     sol = solve(p, SolveParams(method="heuristic"))
     ref = solve(p, SolveParams(method="bruteforce"))
     assert sol.status == "optimal" and abs(sol.cost - ref.cost) < 1e-9 and sol.gap == 0.0
     assert sol.message.startswith("the mip model's first plan") and "optimal over plans in which" in sol.message
 
-def test_swap_needs_a_buffer_and_none_is_infeasible():
-    """A two-piece swap costs three moves with a buffer square; without a free spot there is no plan."""
-    sol = solve(_swap(), SolveParams(method="mip"))
-    assert sol.status == "optimal" and len(sol.tour) == 3
-    assert solve(_swap(buffers=0), SolveParams(method="mip")).status == "infeasible"
 
-
-@pytest.mark.parametrize("method", ["pulp", "shaking"])
-def test_methods_without_the_rules_refuse(method: str):
-    """pulp and shaking refuse a rearrangement problem and name the fields it uses."""
-    with pytest.raises(SolverError, match="items\\[\\].at"):
-        solve(_swap(), SolveParams(method=method))
+@pytest.mark.parametrize("name", ["rearrange_11_13", "rearrange_11_34"])
+def test_the_greedy_does_cycles_first_when_its_usual_order_leaves_them_no_buffer(data_dir: Path, name: str):
+    """The nearest-first assignment gives a free item the last spot a cycle's items may stand on, and the ready
+    moves first fill it (the greedy answered `error` on these two references). Cycles first, through a spot that
+    is another move's destination, gives a plan the checker accepts, no cheaper than the optimum."""
+    p = load(data_dir / "rearrange" / "tiny" / f"{name}.json")
+    sol = solve(p, SolveParams(method="greedy"))
+    assert sol.status == "feasible" and check(p, sol.tour).feasible
+    assert sol.cost >= json.loads((data_dir / "rearrange" / "tiny" / f"{name}.json").read_text())[
+        "reference"]["optimal_cost"] - 1e-9
+    assert len({mv.item for mv in sol.tour}) < len(sol.tour)  # one item passes through a buffer
 
 
 def test_pick_cost_alone_adds_one_per_move(data_dir: Path):

@@ -14,7 +14,11 @@ The rule, step by step (ties always go to the lowest index):
    nearest the arm to the nearest empty spot it may stand on that is nobody's destination (its buffer), and
    carry it on to its destination once that is empty.
 
-Returns None when a step finds nothing (no pair left in 2-3, no buffer in 4).
+Returns None when a step finds nothing (no pair left in 2-3, no buffer in 4). When step 4 finds no buffer
+because the moves done first took every spot a cycle could pass through (the nearest-first assignment gives a
+free item the last spot of a cycle's type), the baseline starts again with cycles first: while a cycle waits, it
+takes the cycle's item nearest the arm to the nearest empty spot it may stand on, another move's destination
+included (the item leaves it again before that move is ready), and only then the ready moves.
 """
 
 from __future__ import annotations
@@ -76,6 +80,25 @@ def greedy_plan(layout: Layout) -> Tour | None:
     dest = greedy_destinations(layout)
     if dest is None:
         return None
+    return _ordered(layout, dest, cycles_first=False) or _ordered(layout, dest, cycles_first=True)
+
+
+def _in_cycle(i: int, pending: dict[int, int], holder: dict[int, int]) -> bool:
+    """Whether item i's move waits on a chain of waiting moves that comes back to i."""
+    seen = {i}
+    k = i
+    while pending.get(k) in holder:
+        k = holder[pending[k]]
+        if k == i:
+            return True
+        if k in seen or k not in pending:
+            return False
+        seen.add(k)
+    return False
+
+
+def _ordered(layout: Layout, dest: dict[int, int], cycles_first: bool) -> Tour | None:
+    """Step 4 for the destinations `dest`; None when a cycle finds no buffer."""
     p = layout.problem
     may_stand = p.may_stand
     holder = {int(q): i for i, q in enumerate(layout.start_spot.tolist()) if q >= 0}
@@ -102,12 +125,13 @@ def greedy_plan(layout: Layout) -> Tour | None:
         if not pending:
             return tuple(tour)
         ready = [i for i in sorted(pending) if pending[i] not in holder]
-        if ready:
+        cycle = [i for i in sorted(pending) if cycles_first and i not in moved and _in_cycle(i, pending, holder)]
+        if ready and not cycle:
             i = min(ready, key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k))
             move(i, pending.pop(i))
             continue
-        i = min(sorted(pending), key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k))
-        targets = set(pending.values())
+        i = min(cycle or sorted(pending), key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k))
+        targets = set() if cycles_first else set(pending.values())
         here = pick_xy(i)
         free = [q for q in range(layout.m) if q not in holder and q not in targets and may_stand[i, q]]
         if not free:
