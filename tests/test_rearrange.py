@@ -253,6 +253,20 @@ def test_the_greedy_does_cycles_first_when_its_usual_order_leaves_them_no_buffer
     assert len({mv.item for mv in sol.tour}) < len(sol.tour)  # one item passes through a buffer
 
 
+def test_swap_needs_a_buffer_and_none_is_infeasible():
+    """A two-piece swap costs three moves with a buffer square; without a free spot there is no plan."""
+    sol = solve(_swap(), SolveParams(method="mip"))
+    assert sol.status == "optimal" and len(sol.tour) == 3
+    assert solve(_swap(buffers=0), SolveParams(method="mip")).status == "infeasible"
+
+
+@pytest.mark.parametrize("method", ["pulp", "shaking"])
+def test_methods_without_the_rules_refuse(method: str):
+    """pulp and shaking refuse a rearrangement problem and name the fields it uses."""
+    with pytest.raises(SolverError, match="items\\[\\].at"):
+        solve(_swap(), SolveParams(method=method))
+
+
 def test_pick_cost_alone_adds_one_per_move(data_dir: Path):
     """On a classic problem pick_cost changes no rule: the optimum grows by pick_cost per item."""
     p = load(data_dir / "typed" / "tiny" / sorted((data_dir / "typed" / "tiny").glob("*.json"))[0].name)
