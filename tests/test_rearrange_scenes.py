@@ -219,6 +219,19 @@ def _demo(tmp_path: Path, *args: str) -> tuple[int, dict]:  # type: ignore[type-
     return code, json.loads((tmp_path / "report.json").read_text())
 
 
+def _pack_correct(tmp_path: Path, *args: str) -> dict:  # type: ignore[type-arg]
+    """The report of `arrange pack ARGS`, which must end with exit 0, correct by perception and ground truth."""
+    import json
+
+    from arrange.cli import main
+
+    code = main(["pack", *args, "--out", str(tmp_path), "--quiet"])
+    doc = json.loads((tmp_path / "report.json").read_text())
+    fs = doc["final_state"]
+    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    return doc  # type: ignore[no-any-return]
+
+
 def test_swap_needs_a_buffer_and_ends_correct(tmp_path: Path) -> None:
     """King and queen on each other's squares: one of them waits on a free square (or in storage) while the
     other moves; the board ends as the target by perception and by ground truth; every piece accounted for."""
@@ -248,15 +261,7 @@ def test_a_cross_a_neighbours_pick_left_leaning_is_moved_as_the_cross_it_was(tmp
     pushes the cross beside it onto a wall (16 degrees), where perception no longer types it. The run plans it as
     the cross read there before, its grasp stands it up, and the tray ends correct by both readings. Before, the
     plan went around it and it stayed in a cube's compartment."""
-    import json
-
-    from arrange.cli import main
-
-    code = main(["pack", "--objects", "12", "--classes", "2", "--resort", "6", "--seed", "4", "--out",
-                 str(tmp_path), "--quiet"])
-    doc = json.loads((tmp_path / "report.json").read_text())
-    fs = doc["final_state"]
-    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    doc = _pack_correct(tmp_path, "--objects", "12", "--classes", "2", "--resort", "6", "--seed", "4")
     recalled = [n["text"] for n in doc["notices"] if "planned as the yellow_cross read there before" in n["text"]]
     assert len(recalled) == 1 and "no longer typed" in recalled[0]
 
@@ -267,15 +272,7 @@ def test_the_arm_in_view_beside_a_slot_is_not_an_object_in_it(tmp_path: Path) ->
     such look ended the round ("slot yellow_cross_0 is no longer free") and the run ran out of rounds with 7 of
     12 moves left; now the arm counts as hiding the spot, the loop looks again from the park pose, and the tray
     ends correct in one round."""
-    import json
-
-    from arrange.cli import main
-
-    code = main(["pack", "--objects", "12", "--classes", "2", "--resort", "3", "--seed", "4", "--out",
-                 str(tmp_path), "--quiet"])
-    doc = json.loads((tmp_path / "report.json").read_text())
-    fs = doc["final_state"]
-    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    doc = _pack_correct(tmp_path, "--objects", "12", "--classes", "2", "--resort", "3", "--seed", "4")
     assert not any("no longer free" in n["text"] for n in doc["notices"])
     assert doc["repair_rounds"] == 0
 
@@ -364,15 +361,7 @@ def test_in_a_crowded_tray_the_object_in_the_way_of_a_stand_up_moves_where_it_is
     slot lies within 16 cm of the lying cross), so the run ended with it lying. Now the neighbour goes to the
     nearest free slot where it is not in the fingers' or the hand's way, the cross is stood up and packed, and
     both readings end correct."""
-    import json
-
-    from arrange.cli import main
-
-    code = main(["pack", "--objects", "12", "--classes", "2", "--resort", "7", "--seed", "7", "--out",
-                 str(tmp_path), "--quiet"])
-    doc = json.loads((tmp_path / "report.json").read_text())
-    fs = doc["final_state"]
-    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    doc = _pack_correct(tmp_path, "--objects", "12", "--classes", "2", "--resort", "7", "--seed", "7")
     cleared = [n["text"] for n in doc["notices"] if "stands in the way of gripping the object lying" in n["text"]]
     assert len(cleared) == 1 and cleared[0].endswith("moved to yellow_cross_6")
 
@@ -382,13 +371,6 @@ def test_a_cross_left_leaning_in_its_own_compartment_is_picked_up_and_put_back(t
     """30 objects, 15 out of class: the plan's last moves leave a cross leaning 12 degrees in its own compartment
     (base on the wall's edge). Perception read it as placed while ground truth did not (not upright); now its
     top's slope reads the lean, the repair round picks it up and puts it back, and both readings end correct."""
-    import json
-
-    from arrange.cli import main
-
-    code = main(["pack", "--objects", "30", "--resort", "15", "--seed", "1", "--out", str(tmp_path), "--quiet"])
-    doc = json.loads((tmp_path / "report.json").read_text())
-    fs = doc["final_state"]
-    assert code == 0 and fs["perceived_correct"] and fs["ground_truth_correct"], fs["problems"]
+    doc = _pack_correct(tmp_path, "--objects", "30", "--resort", "15", "--seed", "1")
     reseated = [n["text"] for n in doc["notices"] if "picked up and put back" in n["text"]]
     assert len(reseated) == 1 and "yellow_cross" in reseated[0] and "leans in its compartment" in reseated[0]
