@@ -58,6 +58,7 @@ from arrange.standup import NoRoom, plan_lay_down, plan_stand_up
 PARK_SETTLE_STEPS = 30
 SCENE_SETTLE_STEPS = 30
 MAX_STAND_UPS = 4  # lying objects stood up per repair round at most
+MAX_RESEATS = 4  # objects picked up and put back in their own compartments per repair round at most
 MAX_CLEARS = 4  # objects moved out of the way of gripping a lying one, per repair round at most (the hand spans four
 # squares along a rank beside a piece lying there)
 CLEAR_DISTANCE = 0.16  # m from the lying object: where an object moved out of the way goes at least
@@ -282,7 +283,7 @@ class _Run:
         once a round; returns the reading after the last."""
         tried: list[tuple[float, float]] = []
         index = {s.name: k for k, s in enumerate(self.spec.slots)}
-        for _ in range(MAX_STAND_UPS):
+        for _ in range(MAX_RESEATS):
             seen = {p.pixel for p in pieces.pieces}
             planned = self.for_plan(pieces)
             recalled = [(p, s.name) for p in planned.pieces if p.pixel not in seen
