@@ -182,17 +182,20 @@ class _Run:
     def slot_named(self, name: str) -> Slot:
         return next(s for s in self.spec.slots if s.name == name)
 
-    def stand_up(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
+    def stand_up(self, pieces: Pieces, rnd: int, section: int,
+                 recalled_too: Sequence[tuple[float, float]] = ()) -> Pieces:
         """Stand up the objects perception sees lying on their side (one at a time, each planned from a fresh
         reading; a piece seen on its head is laid on its side first), so that they can be typed and planned;
         returns the reading after the last. A neighbour standing
         where the hand must go is moved aside first (`clear_way`); one that still cannot be stood up is tried
-        again in the next round, when the others have moved."""
+        again in the next round, when the others have moved. A blob that memory types is taken to lean where it
+        stood, not to lie, unless it stands at one of `recalled_too` (picked up upright, it stayed as it was)."""
         failed: list[tuple[float, float]] = []
         cleared = 0
         for _ in range(2 * MAX_STAND_UPS + MAX_CLEARS):
             untyped = self.for_plan(pieces).unknown  # a blob memory types leans where it stood: it is not lying
-            lying = [u for u in pieces.unknown if (u.lying is not None or u.upside_down) and u in untyped
+            lying = [u for u in pieces.unknown if (u.lying is not None or u.upside_down)
+                     and (u in untyped or any(math.dist(u.xy, r) <= PICK_MOVED for r in recalled_too))
                      and all(math.hypot(u.xy[0] - f[0], u.xy[1] - f[1]) > PICK_MOVED for f in failed)]
             if not lying:
                 break
@@ -244,18 +247,22 @@ class _Run:
                   section: int) -> Pieces | None:
         """Move the object standing in the way of gripping a lying one to the nearest free slot it may take at
         least CLEAR_DISTANCE from the lying object, or else (a crowded tray) to the nearest where it would not be
-        in the way; the reading after it, or None when the blocker is no typed object, no such slot is free or
-        the move failed (the lying object is then left for a later round)."""
+        in the way, a slot that must end empty (a staging cell, which a repair round empties again) last; the
+        reading after it, or None when the blocker is no typed object, no such slot is free or the move failed
+        (the lying object is then left for a later round)."""
         lying_xy = lying.xy
         pc = min(pieces.pieces, key=lambda p: math.hypot(p.xy[0] - blocker[0], p.xy[1] - blocker[1]), default=None)
         if pc is None or math.hypot(pc.xy[0] - blocker[0], pc.xy[1] - blocker[1]) > 0.005:
             return None
         seen = _seen(pieces)
         free = sorted((math.hypot(s.pos[0] - pc.xy[0], s.pos[1] - pc.xy[1]), k) for k, s in enumerate(self.spec.slots)
-                      if not (s.keep_empty or s.fill or s.type not in (ANY_TYPE, pc.type) or s.name in self.bad_slots
+                      if not (s.fill or s.type not in (ANY_TYPE, pc.type) or s.name in self.bad_slots
                               or any(s.covers(xy, 0.005) for xy in seen)))
-        far = [c for c in free if math.dist(self.spec.slots[c[1]].pos[:2], lying_xy) >= CLEAR_DISTANCE]
-        best = far[0] if far else next((c for c in free if self._out_of_the_way(pieces, lying, pc, c[1])), None)
+        far = [c for c in free if math.dist(self.spec.slots[c[1]].pos[:2], lying_xy) >= CLEAR_DISTANCE
+               and not self.spec.slots[c[1]].keep_empty]
+        # a crowded tray: the nearest slot out of the way, a staging cell last (a repair round empties it again)
+        near = sorted(free, key=lambda c: (self.spec.slots[c[1]].keep_empty, c))
+        best = far[0] if far else next((c for c in near if self._out_of_the_way(pieces, lying, pc, c[1])), None)
         if best is None:
             return None
         slot = self.spec.slots[best[1]]
@@ -279,8 +286,9 @@ class _Run:
     def reseat(self, pieces: Pieces, rnd: int, section: int) -> Pieces:
         """Pick up and put back each object in a compartment of its own class that the camera does not read as
         placed: its flat top leans (on a wall, on a neighbour's edge), or only memory types it (left leaning by a
-        neighbour's pick). A plan leaves such an object where it is; the grasp stands it up. Each spot is tried
-        once a round; returns the reading after the last."""
+        neighbour's pick). A plan leaves such an object where it is; the grasp stands it up, and one it leaves
+        as it was and that perception reads lying is stood up (`stand_up`). Each spot is tried once a round;
+        returns the reading after the last."""
         tried: list[tuple[float, float]] = []
         index = {s.name: k for k, s in enumerate(self.spec.slots)}
         for _ in range(MAX_RESEATS):
@@ -299,6 +307,11 @@ class _Run:
             _, pieces = self.move_one(p, pieces, index[name], rnd, section, (
                 f"the {p.type} at ({p.xy[0]:.3f}, {p.xy[1]:.3f}) {why} its compartment {name}: picked up and "
                 f"put back"))
+            # still untyped there and read as lying (pushed far over, propped on a wall): stand it up instead
+            still = [u.xy for u, _ in recall(self.memory, pieces)[1] if u.lying is not None
+                     and math.dist(u.xy, p.xy) <= PICK_MOVED]
+            if still:
+                pieces = self.stand_up(pieces, rnd, section, recalled_too=still)
         return pieces
 
     def move_one(self, pc: Piece, pieces: Pieces, k: int, rnd: int, section: int, why: str) -> tuple[str, Pieces]:
