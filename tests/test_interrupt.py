@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -34,9 +35,12 @@ def uniform(n: int, seed: int, types: int = 1) -> Problem:
 class Solve:
     """`arrange solve FILE --json ...` in a fresh process, with its stderr read line by line."""
 
-    def __init__(self, path: Path, *extra: str) -> None:
+    def __init__(self, path: Path, *extra: str, nice: int = 0) -> None:
+        """`nice`: run the solve at that lower priority (os.nice), so that on a loaded machine the test's own
+        reaction to a line comes before the solve's next step."""
         self.proc = subprocess.Popen([sys.executable, "-m", "arrange.cli", "solve", str(path), "--json", *extra],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                     preexec_fn=(lambda: os.nice(nice)) if nice else None)
         self.err: list[str] = []
         self.sent = time.perf_counter()
 
@@ -162,10 +166,11 @@ def test_second_sigint_aborts_at_once(large: Path) -> None:
     ends the process at once with exit 130 and no answer. The second is sent once the first is acknowledged:
     sent sooner, both may land while HiGHS holds the main thread and Python then runs its handler once (the
     first stop's answer takes about 0.3 s after the acknowledgement on an idle machine). On a loaded machine the
-    second can still come after that answer (exit 0, no "again" on stderr): then the run is tried again, at most
-    three times, and the assertions hold for the last."""
-    for _ in range(3):
-        run = Solve(large)
+    second can still come after that answer (exit 0, no "again" on stderr): so the solve runs niced (under the
+    slow tests' two workers three tries in a row once lost that race), it is tried again, at most five times,
+    and the assertions hold for the last."""
+    for _ in range(5):
+        run = Solve(large, nice=10)
         run.wait_for(" LP, round")
         run.signal(signal.SIGINT)
         run.wait_for("once more to abort at once")
