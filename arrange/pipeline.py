@@ -53,7 +53,7 @@ from arrange.sim.faults import Injector
 from arrange.sim.scene import BuiltScene, build
 from arrange.sim.world import World
 from arrange.solver import Move, SolveControl, SolveParams, solve
-from arrange.standup import NoRoom, plan_lay_down, plan_stand_up
+from arrange.standup import NoRoom, StandUp, plan_lay_down, plan_stand_up
 
 PARK_SETTLE_STEPS = 30
 SCENE_SETTLE_STEPS = 30
@@ -202,8 +202,7 @@ class _Run:
             u = lying[0]
             try:
                 # a piece on its head is laid on its side first; the next reading sees it lying
-                st = plan_stand_up(u, pieces, self.spec) if u.lying is not None else plan_lay_down(u, pieces,
-                                                                                                 self.spec)
+                st = self.grip_plan(u, pieces)
             except NoRoom as e:
                 if e.blocker is not None and cleared < MAX_CLEARS:
                     cleared += 1
@@ -271,14 +270,17 @@ class _Run:
             f"({lying_xy[0]:.3f}, {lying_xy[1]:.3f}): moved to {slot.name}"))
         return after if outcome == "placed" else None
 
+    def grip_plan(self, u: UnknownObject, pieces: Pieces) -> StandUp:
+        """The stand-up of a lying object, or the lay-down of a piece on its head, around `pieces` (NoRoom)."""
+        return plan_stand_up(u, pieces, self.spec) if u.lying is not None else plan_lay_down(u, pieces, self.spec)
+
     def _out_of_the_way(self, pieces: Pieces, lying: UnknownObject, pc: Piece, k: int) -> bool:
         """Whether, with `pc` standing in slot k instead, nothing it does blocks the grip on the lying object."""
         at = self.spec.slots[k].pos
         moved = replace(pc, xy=(float(at[0]), float(at[1])))
         after = Pieces(tuple(moved if p is pc else p for p in pieces.pieces), pieces.unknown)
-        plan = plan_stand_up if lying.lying is not None else plan_lay_down
         try:
-            plan(lying, after, self.spec)
+            self.grip_plan(lying, after)
         except NoRoom as e:
             return e.blocker is None or math.dist(e.blocker, moved.xy) > 0.005
         return True
@@ -727,7 +729,6 @@ def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: s
             pieces = run.stand_up(pieces, rnd, stage.section)
         if rnd > 0:
             pieces = run.reseat(pieces, rnd, stage.section)
-        if rnd > 0:
             reading = run.task.read(pieces)
             if (last and reading.correct) or not _still_to_do(plan_spec, run.for_plan(pieces), stage, run.task):
                 if last and not reading.correct and run.injector is not None:
