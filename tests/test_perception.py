@@ -466,3 +466,53 @@ def test_a_leaning_flat_top_reads_its_tilt_and_the_tray_does_not_count_it_placed
     assert sorted(p.type for p, _ in task.unsettled(pieces)) == leaning
     problems = [q for q in task.read(pieces).problems if " leans " in q]
     assert sorted(q.split()[1] for q in problems) == leaning
+
+
+@pytest.mark.parametrize("shift", [(0.0, 0.0), (-0.0005, -0.0001), (1.0, 1.0), (-1.0, -1.0)])
+def test_the_floor_of_a_full_compartment_is_found_under_its_object(shift: tuple[float, float]) -> None:
+    """Every object in a compartment of its class beside full neighbours, centred, a little off or pushed into
+    a corner (shift 1 or -1) against two walls: the floor left beside each is a strip of a few pixels, and the
+    surface found over each compartment must still be its floor. An area-averaged copy of the height map once
+    merged such a strip with the walls' tops: in a run the floor under a cube read 5 mm high and the cube 5 mm
+    short, so unknown."""
+    import pybullet as pb
+
+    from arrange.camera import project
+    from arrange.perception.detect import foreground
+    from arrange.pipeline import prepare
+    from arrange.runs import DemoConfig
+    from arrange.scenes.kinds import PACK_KINDS, TRAY_INNER
+
+    spec = prepare(DemoConfig(demo="pack", seed=10, resort=6))
+    free: dict[str, list] = {}
+    for s in spec.slots:
+        free.setdefault(s.type, []).append(s)
+    placed = []
+    with World() as w:
+        built = build(w, spec)
+        for k, ob in enumerate(spec.objects):
+            s = free[ob.type].pop(0)
+            kind = spec.kinds[ob.type]
+            half = kind.max_width / 2 if ob.type == "blue_hexprism" else kind.width / 2  # at yaw 0
+            corner = TRAY_INNER / 2 - half - 0.001
+            dx, dy = (v * corner if abs(v) == 1.0 else v for v in shift)
+            body = built.object_ids[k]
+            info = pb.getDynamicsInfo(body, -1, physicsClientId=w.client)
+            com, orn = pb.multiplyTransforms((s.pos[0] + dx, s.pos[1] + dy, s.pos[2]), (0.0, 0.0, 0.0, 1.0),
+                                             info[3], info[4])
+            pb.resetBasePositionAndOrientation(body, com, orn, physicsClientId=w.client)
+            placed.append((ob.type, s))
+        frame = render(w, CAM)
+    params = DetectParams(classes=tuple(sorted(PACK_KINDS)))
+    _, support, *_ = foreground(frame, params)
+    grid = np.linspace(-0.015, 0.015, 7)
+    for t, s in placed:
+        ground = np.array([(s.pos[0] + u, s.pos[1] + v, 0.0) for u in grid for v in grid])
+        uv = np.round(project(ground, frame.spec).uv).astype(int)
+        under = support[uv[:, 1], uv[:, 0]]
+        assert np.abs(under - s.pos[2]).max() < 0.0005, (t, s.name, np.round(under * 1000, 1))
+    pieces = locate(detect(frame, params), CAM)
+    for t, s in placed:
+        (p,) = [p for p in pieces.pieces if s.covers(p.xy)]
+        assert p.type == t, (t, s.name)
+    assert not pieces.unknown

@@ -132,12 +132,14 @@ def height_map(frame: Frame, depth: np.ndarray | None = None) -> np.ndarray:
     return (np.float32(frame.pose[2, 3]) + (frame.depth if depth is None else depth) * rz).astype(np.float32)
 
 
-def background_surface(hmap: np.ndarray, window_px: float, shrink: int = 2) -> np.ndarray:
+def background_surface(hmap: np.ndarray, window_px: float, shrink: int = 1) -> np.ndarray:
     """Grey opening of the height map: the surfaces wider than the window (table, board, tray floor, belt).
 
-    Computed on a `shrink`-times smaller, area-averaged copy (the surfaces are flat, so little is lost)
-    and scaled back up, which keeps it fast at any resolution. The kernel is the odd size nearest to the
-    window (a coarser rounding could make it wider than the narrowest surface it must keep).
+    With `shrink` > 1 it is computed on a smaller, area-averaged copy and scaled back up (faster on large
+    frames). The frames here are read at full size: averaging merges the narrow strip of floor left beside
+    an object pushed against a wall with the wall's top, and the floor of a full compartment reads
+    millimetres high. The kernel is the odd size nearest to the window (a coarser rounding could make it
+    wider than the narrowest surface it must keep).
     """
     if shrink < 1:
         raise ValueError(f"shrink: expected a positive integer, got {shrink!r}")
