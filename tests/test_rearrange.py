@@ -228,16 +228,37 @@ def test_greedy_and_heuristic_tours_pass_the_checker():
                 assert sol.bound <= sol.cost + 1e-9
 
 
+def _nearest_takes_the_only_spot() -> Problem:
+    """A red item beside a "*" spot, a green one farther off, and a red spot beyond: the nearest-first
+    assignment gives the red item the only spot the green one may end on."""
+    items = (Item((0.30, 0.0), "red"), Item((0.60, 0.0), "green"))
+    phs = (Placeholder((0.31, 0.0), "*"), Placeholder((0.90, 0.0), "red"))
+    return Problem(items, phs, START, START, "nearest_takes_the_only_spot", pick_cost=0.1)
+
+
 def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it():
-    """A random tiny tray where the greedy finds no plan in either order (status error): the heuristic's plan is
-    the mip model's first one, and it says so; that plan meets the root LP bound, so the answer is `optimal` over
-    the model's plans, as the mip's is (it said `feasible` with gap 0 before)."""
-    p = random_problems(1, 20)[19]
-    assert solve(p, SolveParams(method="greedy")).status == "error"
+    """Where the greedy finds no plan (status error, and why), the heuristic's plan is the mip model's first
+    one, and it says so; that plan meets the root LP bound, so the answer is `optimal` over the model's plans,
+    as the mip's is (it said `feasible` with gap 0 before)."""
+    p = _nearest_takes_the_only_spot()
+    g = solve(p, SolveParams(method="greedy"))
+    assert g.status == "error" and g.message == "greedy: its nearest-first assignment left an item no spot to end on"
     sol = solve(p, SolveParams(method="heuristic"))
     ref = solve(p, SolveParams(method="bruteforce"))
     assert sol.status == "optimal" and abs(sol.cost - ref.cost) < 1e-9 and sol.gap == 0.0
-    assert sol.message.startswith("the mip model's first plan") and "optimal over plans in which" in sol.message
+    assert sol.message.startswith("the mip model's first plan (the greedy found none: its nearest-first")
+    assert "optimal over plans in which" in sol.message
+
+
+def test_a_cycle_passes_through_the_buffer_of_the_item_that_has_one():
+    """A random tiny tray: two items on each other's compartments, and the only free one of the farther item's
+    class. The item nearest the arm has no buffer; the other one takes it (the greedy answered `error` here, on
+    one of the 2 feasible problems of 1 200 random tiny ones, seeds 0-5, where it found no plan)."""
+    p = random_problems(1, 20)[19]
+    sol = solve(p, SolveParams(method="greedy"))
+    assert sol.status == "feasible" and check(p, sol.tour).feasible
+    assert sol.cost >= solve(p, SolveParams(method="bruteforce")).cost - 1e-9
+    assert [mv.item for mv in sol.tour] == [2, 0, 2]
 
 
 @pytest.mark.parametrize("name", ["rearrange_11_13", "rearrange_11_34"])

@@ -109,11 +109,11 @@ def _proven_by_simple_bound(problem: Problem, layout: Layout, ans: _Answer) -> _
 
 
 def _greedy(layout: Layout) -> _Answer:
-    from arrange.solver.rearrange.greedy import greedy_plan
+    from arrange.solver.rearrange.greedy import greedy_plan, why_no_plan
 
     tour = greedy_plan(layout)
     if tour is None:
-        return _Answer(None, "error", -math.inf, "greedy: a cycle of moves found no free spot to pass through")
+        return _Answer(None, "error", -math.inf, f"greedy: {why_no_plan(layout)}")
     return _Answer(tour, "feasible", -math.inf, "heuristic: no bound")
 
 
@@ -167,7 +167,8 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, cont
                                       control=control, stage="bound of the plans through a buffer")[0])
     bound = max(bound, layout.simple_bound())
     if tour is None:
-        # the greedy's assignment left a cycle without a buffer: ask the model for any plan in the time left
+        # the greedy found none: ask the model for any plan in the time left
+        from arrange.solver.rearrange.greedy import why_no_plan
         from arrange.solver.rearrange.mip import solve_events
 
         res = solve_events(model, params, None, deadline, control=control, stage="a first plan")
@@ -176,7 +177,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, cont
             return _Answer(None, status, res.bound, "heuristic: no plan found", stats)
         tour = res.tour
         bound = max(bound, res.bound)
-        how = "the mip model's first plan (the greedy's assignment left a cycle without a buffer)"
+        how = f"the mip model's first plan (the greedy found none: {why_no_plan(layout)})"
     else:
         how = "local search from the greedy plan"
     if check(layout.problem, tour).cost <= bound + 1e-9 * max(1.0, abs(bound)):

@@ -18,7 +18,8 @@ Returns None when a step finds nothing (no pair left in 2-3, no buffer in 4). Wh
 because the moves done first took every spot a cycle could pass through (the nearest-first assignment gives a
 free item the last spot of a cycle's type), the baseline starts again with cycles first: while a cycle waits, it
 takes the cycle's item nearest the arm to the nearest empty spot it may stand on, another move's destination
-included (the item leaves it again before that move is ready), and only then the ready moves.
+included (the item leaves it again before that move is ready), and only then the ready moves; an item with no
+such spot (none of its type is free) leaves the buffer to the next nearest.
 """
 
 from __future__ import annotations
@@ -83,6 +84,13 @@ def greedy_plan(layout: Layout) -> Tour | None:
     return _ordered(layout, dest, cycles_first=False) or _ordered(layout, dest, cycles_first=True)
 
 
+def why_no_plan(layout: Layout) -> str:
+    """Why `greedy_plan` found no plan (asked only when it found none)."""
+    if greedy_destinations(layout) is None:
+        return "its nearest-first assignment left an item no spot to end on"
+    return "a cycle of moves found no free spot to pass through"
+
+
 def _in_cycle(i: int, pending: dict[int, int], holder: dict[int, int]) -> bool:
     """Whether item i's move waits on a chain of waiting moves that comes back to i."""
     seen = {i}
@@ -130,12 +138,14 @@ def _ordered(layout: Layout, dest: dict[int, int], cycles_first: bool) -> Tour |
             i = min(ready, key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k))
             move(i, pending.pop(i))
             continue
-        i = min(cycle or sorted(pending), key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k))
         targets = set() if cycles_first else set(pending.values())
-        here = pick_xy(i)
-        free = [q for q in range(layout.m) if q not in holder and q not in targets and may_stand[i, q]]
+        for i in sorted(cycle or pending, key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k)):
+            free = [q for q in range(layout.m) if q not in holder and q not in targets and may_stand[i, q]]
+            if free or not cycles_first:
+                break
         if not free:
             return None
+        here = pick_xy(i)
         b = min(free, key=lambda q: (float(np.linalg.norm(p.place_xy[q] - here)), q))
         move(i, b)
     return None  # pragma: no cover - every round moves an item, each at most twice
