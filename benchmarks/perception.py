@@ -1,20 +1,21 @@
-"""Perception benchmark: seeded chess and packing scenes, noise off and on, against ground truth.
+"""Perception benchmark: seeded chess and packing scenes and full trays, noise off and on, against ground truth.
 
 Reports classification errors, world-xy position error of object centres and time per frame
 (detect + locate), with render time separately. Writes `benchmarks/perception.md`.
 
-    .venv/bin/python benchmarks/perception.py            # 20 chess + 20 packing scenes
+    .venv/bin/python benchmarks/perception.py            # 20 chess + 20 packing scenes + 20 full trays
     .venv/bin/python benchmarks/perception.py --scenes 3 # a quick look
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,9 @@ from scipy.optimize import linear_sum_assignment
 
 from arrange.perception import DetectParams, detect, locate
 from arrange.scenes import SCENES
+from arrange.scenes.kinds import TRAY_INNER
 from arrange.scenes.rig import overhead_camera
+from arrange.scenes.spec import SceneObject, SceneSpec
 from arrange.sim.camera import CameraNoise, render
 from arrange.sim.scene import build, object_poses
 from arrange.sim.world import World
@@ -46,14 +49,34 @@ class SceneResult:
     perceive_cpu_s: float = 0.0
 
 
+FULL_TRAY = "pack, full tray"  # every compartment holds an object of its class, anywhere in it, at any yaw
+
+
+def full_tray(sspec: SceneSpec, rng: np.random.Generator) -> SceneSpec:
+    """The packing scene with an object of its class in every typed compartment (and nothing else): each at a
+    random yaw, its base centre anywhere that keeps its circumscribed circle 1 mm inside the walls."""
+    objs = []
+    for s in sspec.slots:
+        kind = sspec.kinds.get(s.type)
+        if kind is None:
+            continue
+        r = (TRAY_INNER - kind.max_width) / 2 - 0.001
+        a, rho = rng.uniform(0.0, 2 * math.pi), r * math.sqrt(rng.uniform())
+        objs.append(SceneObject(s.type, (s.pos[0] + rho * math.cos(a), s.pos[1] + rho * math.sin(a), s.pos[2]),
+                                float(rng.uniform(-math.pi, math.pi))))
+    return replace(sspec, objects=tuple(objs))
+
+
 def evaluate(scene: str, seed: int, noisy: bool, spec=None, cal=None) -> SceneResult:  # type: ignore[no-untyped-def]
     """Build one seeded scene, render it, perceive it, and compare with the simulator's ground truth."""
     spec = spec or overhead_camera()
     ss = np.random.SeedSequence([seed, 1 if noisy else 0])
     scene_rng, noise_rng = (np.random.default_rng(s) for s in ss.spawn(2))
-    sc = SCENES[scene]
+    sc = SCENES["pack" if scene == FULL_TRAY else scene]
     cfg = sc.config(scatter_all=True) if scene == "chess" else sc.config()
     sspec = sc.sample(scene_rng, cfg)
+    if scene == FULL_TRAY:
+        sspec = full_tray(sspec, scene_rng)
     res = SceneResult()
     with World() as w:
         built = build(w, sspec)
@@ -167,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sweep", type=int, default=5, help="chess scenes per resolution in the sweep (0: skip)")
     args = ap.parse_args(argv)
     rows = []
-    for scene in ("chess", "pack"):
+    for scene in ("chess", "pack", FULL_TRAY):
         for noisy in (False, True):
             rows.append(run(scene, args.scenes, noisy, args.first_seed))
             r = rows[-1]
@@ -200,7 +223,9 @@ def main(argv: list[str] | None = None) -> int:
             "",
             f"Command: `.venv/bin/python benchmarks/perception.py --scenes {args.scenes} --first-seed "
             f"{args.first_seed}`. Chess scenes scatter the whole 32-piece set; packing scenes use their "
-            "default config. Ground truth (simulator poses) is used only to score.",
+            f"default config; in the \"{FULL_TRAY}\" scenes every compartment of the packing scene's tray holds "
+            "an object of its class, at a random yaw and anywhere in it that keeps the object 1 mm from the walls "
+            "(the tray as a packing run ends). Ground truth (simulator poses) is used only to score.",
             "",
             f"Camera: overhead {spec.width}x{spec.height}, vertical fov {spec.fov_deg:.1f} deg, eye at "
             f"z = {spec.eye[2]} m. Noise on: depth sigma {noise.depth_sigma * 1000:.1f} mm, pose error "
