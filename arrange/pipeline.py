@@ -29,7 +29,7 @@ from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
 from arrange.problem import ANY_TYPE, Item, Placeholder, Problem
-from arrange.recall import Seen, recall, remember
+from arrange.recall import Seen, recall, remember, set_down
 from arrange.runs import (
     LAID_DOWN,
     STOOD_UP,
@@ -182,6 +182,12 @@ class _Run:
     def slot_named(self, name: str) -> Slot:
         return next(s for s in self.spec.slots if s.name == name)
 
+    def remember_set_down(self, pc: Piece, st: PickPlace) -> None:
+        """Remember `pc` where the step `st` set it down (its wrist turned it from the yaw it was read at)."""
+        yaw = self.yaws.get(pc.pixel)
+        self.memory = set_down(self.memory, pc, self.slot_named(st.slot),
+                               None if yaw is None else yaw + st.place_yaw - st.pick_yaw)
+
     def stand_up(self, pieces: Pieces, rnd: int, section: int,
                  recalled_too: Sequence[tuple[float, float]] = ()) -> Pieces:
         """Stand up the objects perception sees lying on their side (one at a time, each planned from a fresh
@@ -309,9 +315,10 @@ class _Run:
             _, pieces = self.move_one(p, pieces, index[name], rnd, section, (
                 f"the {p.type} at ({p.xy[0]:.3f}, {p.xy[1]:.3f}) {why} its compartment {name}: picked up and "
                 f"put back"))
-            # still untyped there and read as lying (pushed far over, propped on a wall): stand it up instead
-            still = [u.xy for u, _ in recall(self.memory, pieces)[1] if u.lying is not None
-                     and math.dist(u.xy, p.xy) <= PICK_MOVED]
+            # still untyped there, or in the compartment, and read as lying (pushed far over, propped on a wall):
+            # stand it up instead
+            still = [u.xy for u in pieces.unknown if u.lying is not None
+                     and (math.dist(u.xy, p.xy) <= PICK_MOVED or self.spec.slots[index[name]].covers(u.xy))]
             if still:
                 pieces = self.stand_up(pieces, rnd, section, recalled_too=still)
         return pieces
@@ -343,6 +350,8 @@ class _Run:
         self.clock.add("execute", time.perf_counter() - t0)
         step = log.steps[0] if log.steps else None
         outcome = step.outcome if step is not None else "stopped"
+        if outcome == "placed" and self.strict:
+            self.remember_set_down(pc, plan.moves[0])
         after = self.extra_move_done(MoveRecord(
             len(self.moves), rnd, section, -1, -1, slot.name, pc.type, (float(pc.xy[0]), float(pc.xy[1])), outcome,
             step.attempts if step is not None else 0, step.message if step is not None else "",
@@ -408,8 +417,9 @@ class _Run:
             key = (round(u.xy[0], 2), round(u.xy[1], 2))
             if key not in self.recalled:
                 self.recalled.add(key)
+                before = "read there before" if s.slot is None else f"the arm set down in {s.slot.name}"
                 self.notice("reading", f"the object at ({u.xy[0]:.3f}, {u.xy[1]:.3f}) is no longer typed ({u.reason}):"
-                                       f" planned as the {s.type} read there before")
+                                       f" planned as the {s.type} {before}")
         return out
 
     def park(self) -> None:
@@ -467,6 +477,8 @@ class _Run:
             self.moves_this_round += 1
             if log.outcome == "placed":
                 self.filled.add(st.slot)
+                if self.strict:
+                    self.remember_set_down(pp.items[st.item], st)
             elif self.strict:
                 what = log.message or log.outcome
                 self.notice("move", f"move {len(self.moves) + 1} ({st.type} to {st.slot}): {what}")
@@ -605,7 +617,7 @@ def _injector(run: _Run, config: DemoConfig, rng: np.random.Generator) -> Inject
 def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: Any = None,
              on_stage: Callback | None = None, spec: SceneSpec | None = None,
              disturb: Callable[[World, BuiltScene], None] | None = None,
-             stop: StopAsked | None = None) -> DemoResult:
+             stop: StopAsked | None = None, setup: Callable[[World, BuiltScene], None] | None = None) -> DemoResult:
     """Run one demo end to end; never raises for a failed run (the result says what went wrong).
 
     `on_move(done, total, MoveRecord)` is called after every pick-and-place; `frame_sink` (from
@@ -614,7 +626,8 @@ def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: An
     `disturb(world, built)` acts on the world after the last round, before the final reading (tests of
     the verdict: the final state is then read afresh, with no repair after it). `stop()` is asked between
     moves and rounds; a non-empty answer (the reason, e.g. "SIGINT") ends the run early: what was done is
-    verified and reported, `stopped` says why.
+    verified and reported, `stopped` says why. `setup(world, built)` acts on the world once the scene has
+    settled, before the first reading (tests: an object left leaning where the run starts).
     """
     clock = _Clock()
     seeds = Seeds.of(config.seed)
@@ -629,6 +642,8 @@ def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: An
         built = build(world, spec)
         arm = Arm(world)
         world.step(SCENE_SETTLE_STEPS)
+        if setup is not None:
+            setup(world, built)
         clock.add("setup", time.perf_counter() - t0)
         if frame_sink is not None:
             frame_sink.attach(world, clock)

@@ -266,6 +266,18 @@ def test_a_cross_a_neighbours_pick_left_leaning_is_moved_as_the_cross_it_was(tmp
     assert len(recalled) == 1 and "no longer typed" in recalled[0]
 
 
+def test_a_cube_pushed_over_in_the_compartment_it_was_set_down_in_is_put_back(tmp_path: Path) -> None:
+    """Two classes, 7 objects out of class: the pick of the cross beside a cube just set down in red_cube_7 tips
+    it onto a wall (its top view 9 mm off, untyped). The run remembers what it set down where, plans the blob as
+    that cube, and picks it up and puts it back. Before, the plan left red_cube_7 out and the run ended not
+    correct by both readings."""
+    doc = _pack_correct(tmp_path, "--objects", "12", "--classes", "2", "--resort", "7", "--seed", "4")
+    texts = [n["text"] for n in doc["notices"]]
+    recalled = [t for t in texts if "planned as the red_cube the arm set down in red_cube_7" in t]
+    assert recalled and "no longer typed" in recalled[0]
+    assert any("no longer typed in its compartment red_cube_7: picked up and put back" in t for t in texts)
+
+
 def test_the_arm_in_view_beside_a_slot_is_not_an_object_in_it(tmp_path: Path) -> None:
     """Two classes, 3 objects out of class: with the arm stepped aside over the tray, its hand read as a 14 cm
     blob beside the next slots, between the depth samples that tell whether the arm hides a spot. Before, each
@@ -379,11 +391,44 @@ def test_a_cylinder_pushed_over_in_its_own_compartment_is_stood_up_with_the_way_
     cleared = [t for t in texts if "stands in the way of gripping the object lying" in t]
     assert len(cleared) == 3 and cleared[-1].endswith("moved to staging_0")
 
-@pytest.mark.slow
-def test_a_cross_left_leaning_in_its_own_compartment_is_picked_up_and_put_back(tmp_path: Path) -> None:
-    """30 objects, 15 out of class: the plan's last moves leave a cross leaning 12 degrees in its own compartment
-    (base on the wall's edge). Perception read it as placed while ground truth did not (not upright); now its
-    top's slope reads the lean, the repair round picks it up and puts it back, and both readings end correct."""
-    doc = _pack_correct(tmp_path, "--objects", "30", "--resort", "15", "--seed", "1")
-    reseated = [n["text"] for n in doc["notices"] if "picked up and put back" in n["text"]]
-    assert len(reseated) == 1 and "yellow_cross" in reseated[0] and "leans in its compartment" in reseated[0]
+@pytest.mark.parametrize("lean", [12.0, 14.0])
+def test_a_cross_left_leaning_in_its_own_compartment_is_picked_up_and_put_back(lean: float) -> None:
+    """A cross stands in its own compartment leaning on the wall (12 and 14 degrees, the foot of one arm on the
+    wall's top edge, as a pick beside it once left one): perception types it but reads the lean from its top's
+    slope, the plan leaves it, the repair round picks it up and puts it back, and both readings end correct.
+    Ground truth does not count a lean past 7 degrees placed; before the slope was read, perception did."""
+    import math
+    from dataclasses import replace
+
+    import pybullet as pb
+
+    from arrange.pipeline import prepare, run_demo
+    from arrange.runs import DemoConfig
+    from arrange.scenes.spec import SceneObject
+    from arrange.sim.scene import BuiltScene, object_poses
+    from arrange.sim.world import World
+
+    cfg = DemoConfig(demo="pack", seed=0, n_objects=12, resort=3)
+    spec = prepare(cfg)
+    k = next(i for i, o in enumerate(spec.objects)
+             if o.type == "yellow_cross" and not any(s.covers(o.pos) for s in spec.slots))
+    slot = next(s for s in spec.slots if s.type == "yellow_cross" and not any(s.covers(o.pos) for o in spec.objects))
+    width, a = spec.kinds["yellow_cross"].width, math.radians(lean)
+
+    def tip(world: World, built: BuiltScene) -> None:
+        body, c = built.object_ids[k], world.client
+        info = pb.getDynamicsInfo(body, -1, physicsClientId=c)
+        base = (slot.pos[0] + slot.size[0] / 2 + 0.002 - 0.5 * width * math.cos(a), slot.pos[1],
+                slot.pos[2] + 0.5 * width * math.sin(a) + 0.0005)  # the +x arm's foot on the wall's top
+        com, orn = pb.multiplyTransforms(base, pb.getQuaternionFromEuler((0.0, -a, 0.0)), info[3], info[4])
+        pb.resetBasePositionAndOrientation(body, com, orn, physicsClientId=c)
+        world.step(240)
+        assert abs(math.degrees(object_poses(world, built)[k].tilt) - lean) < 1.5  # it stays leaning
+
+    objects = list(spec.objects)
+    objects[k] = SceneObject("yellow_cross", slot.pos, 0.0)
+    res = run_demo(cfg, spec=replace(spec, objects=tuple(objects)), setup=tip)
+    assert res.correct, res.verdict
+    reseated = [n["text"] for n in res.extras["notices"] if "picked up and put back" in n["text"]]
+    assert len(reseated) == 1 and f"yellow_cross at ({slot.pos[0]:.2f}" in reseated[0]
+    assert f"leans in its compartment {slot.name}" in reseated[0]
