@@ -109,6 +109,7 @@ class _Run:
         self.last: Pieces | None = None  # the latest reading, while nothing has moved since
         self.parked = False
         self.bad_slots: set[str] = set()
+        self.view_checked = False  # whether the slots the parked arm hides were looked for
         self.filled: set[str] = set()  # slots where a move of this run ended "placed"
         self.warnings: list[str] = []  # what the run went on despite (unknown blobs left on the belt)
         self.yaws: dict[tuple[float, float], float] = {}  # pixel of a detection -> its yaw (non-round kinds)
@@ -392,6 +393,8 @@ class _Run:
         else:
             raise PerceptionError(f"the camera gave no usable frame in {FRAME_RETRIES + 1} tries ({why})")
         t0 = time.perf_counter()
+        if self.strict and self.parked and not self.view_checked:
+            self.leave_out_of_view(frame)
         dets = detect(frame, self.detect_params)
         pieces = locate(dets, self.cam)
         self.yaws = {}
@@ -404,6 +407,16 @@ class _Run:
                                    lambda s: _hidden(frame, (*s.xy, s.piece.z), self.hidden_above))
         self.clock.add("perceive", time.perf_counter() - t0)
         return pieces
+
+    def leave_out_of_view(self, frame: Frame) -> None:
+        """Leave out of every plan the slots that must end empty (a staging cell, a buffer square) and that the
+        parked arm partly hides from the camera (its shoulder, seen in perspective, near the base): an object
+        put there could not be read, nor picked from where it was seen."""
+        self.view_checked = True
+        for s in self.spec.slots:
+            if s.keep_empty and not s.fill and _hidden(frame, s.pos, self.hidden_above, VIEW_RADIUS):
+                self.bad_slots.add(s.name)
+                self.notice("reading", f"{s.name} is partly hidden by the parked arm: left out of the plans")
 
     def for_plan(self, pieces: Pieces) -> Pieces:
         """The reading a strict run plans from: an untyped blob where an object of its nearest type was read
@@ -541,6 +554,7 @@ HIDDEN_ABOVE = 0.015  # m above the scene's tallest kind: something this high ov
 
 
 HIDDEN_RADIUS = 0.04  # m, around a spot: the arm above any of it may hide or cut the object standing there
+VIEW_RADIUS = 0.015  # m, around a slot's centre: the parked arm over any of it hides part of what stands there
 
 
 def _seen(pieces: Pieces) -> list[tuple[float, float]]:
@@ -556,10 +570,10 @@ def arm_hides(frame: Frame, pieces: Pieces, xyz: tuple[float, float, float], abo
         u.height > above and math.hypot(u.xy[0] - xyz[0], u.xy[1] - xyz[1]) < HIDDEN_RADIUS for u in pieces.unknown)
 
 
-def _hidden(frame: Frame, xyz: tuple[float, float, float], above: float) -> bool:
-    """Whether the camera's view of a spot (a disc around a world point) is blocked by something more than `above`
-    over it (the arm: higher than any object)."""
-    rim = [(xyz[0] + HIDDEN_RADIUS * math.cos(a), xyz[1] + HIDDEN_RADIUS * math.sin(a), xyz[2])
+def _hidden(frame: Frame, xyz: tuple[float, float, float], above: float, radius: float = HIDDEN_RADIUS) -> bool:
+    """Whether the camera's view of a spot (a disc of `radius` around a world point) is blocked by something more
+    than `above` over it (the arm: higher than any object)."""
+    rim = [(xyz[0] + radius * math.cos(a), xyz[1] + radius * math.sin(a), xyz[2])
            for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False)]
     pr = project([xyz, *rim], frame.spec)
     h, w = frame.depth.shape

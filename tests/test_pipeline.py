@@ -148,3 +148,34 @@ def test_the_arm_between_the_depth_samples_still_hides_a_spot() -> None:
         assert not _hidden(frame, spot, above)
         seen.append((arm_hides(frame, pieces, spot, above), arm_hides(frame, pieces, (0.40, 0.30, 0.0), above)))
     assert seen == [(True, False), (False, False)]
+
+
+def test_a_staging_cell_the_parked_arm_hides_is_left_out_of_the_plans() -> None:
+    """Two classes, 6 out of class, seed 2: the tray stands beside the base, where the parked arm's shoulder (seen
+    in perspective) hides the corner of the staging cell. A cross moved there once was read 12 mm off, untyped, and
+    its pick slipped; now the run leaves the cell out of its plans (a notice says so), and no move ends there.
+    The compartments, all in view, stay in."""
+    from arrange.execute import ExecuteParams, execute
+    from arrange.pipeline import PARK_SETTLE_STEPS, VIEW_RADIUS, _hidden, run_demo
+    from arrange.plan import Plan, park_transit
+    from arrange.sim.arm import Arm
+    from arrange.sim.camera import render
+    from arrange.sim.scene import build
+    from arrange.sim.world import World
+
+    cfg = DemoConfig(demo="pack", seed=2, n_objects=12, n_classes=2, resort=6)
+    spec = prepare(cfg)
+    above = max(k.height for k in spec.kinds.values()) + 0.015
+    with World() as w:
+        build(w, spec)
+        arm = Arm(w)
+        rest = (spec.start[0], spec.start[1], 0.25)  # as the run parks
+        execute(w, arm, Plan((park_transit(PARK_SETTLE_STEPS),), 0.0, rest, rest), ExecuteParams(final_settle_steps=0),
+                go_home=False)
+        frame = render(w, overhead_camera())
+    hidden = [s.name for s in spec.slots if _hidden(frame, s.pos, above, VIEW_RADIUS)]
+    assert hidden == ["staging_0"]
+    res = run_demo(cfg)
+    texts = [n["text"] for n in res.extras["notices"]]
+    assert "staging_0 is partly hidden by the parked arm: left out of the plans" in texts
+    assert all(m.slot != "staging_0" for m in res.moves)
