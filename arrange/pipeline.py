@@ -219,6 +219,7 @@ class _Run:
                         continue
                 self.notice("move", f"cannot stand up the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}): {e}")
                 failed.append(u.xy)
+                pieces = self.put_back_as_it_stands(u, pieces, rnd, section) or pieces
                 continue
             self.check_stop()
             t0 = time.perf_counter()
@@ -237,6 +238,22 @@ class _Run:
                 (float(u.xy[0]), float(u.xy[1])), done if log.outcome == "stood" else log.outcome, 1, log.message,
                 log.sim_seconds))
         return pieces
+
+    def put_back_as_it_stands(self, u: UnknownObject, pieces: Pieces, rnd: int, section: int) -> Pieces | None:
+        """A blob read lying that cannot be stood up, in the compartment the arm set an object of its guess down in
+        (propped on a wall there rather than lying flat): picked up as it stands and put back as that object; the
+        reading after it, or None when memory has no such object."""
+        s = next((s for s in self.memory if s.slot is not None and s.type == u.best_guess and s.slot.covers(u.xy)
+                  and s.slot.name not in self.bad_slots), None)
+        if s is None or s.slot is None:
+            return None
+        if s.yaw is not None:
+            self.yaws[u.pixel] = s.yaw
+        pc = replace(s.piece, xy=u.xy, pixel=u.pixel, confidence=u.confidence, occluded=False)
+        _, after = self.move_one(pc, pieces, self.spec.slots.index(s.slot), rnd, section, (
+            f"the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}) cannot be stood up; as the {s.type} the arm set down "
+            f"in {s.slot.name}, it is picked up as it stands and put back"))
+        return after
 
     def extra_move_done(self, mr: MoveRecord) -> Pieces:
         """Record a move outside the round's plan (a stand-up, a neighbour moved aside), park and read again."""

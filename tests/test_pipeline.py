@@ -154,7 +154,9 @@ def test_a_staging_cell_the_parked_arm_hides_is_left_out_of_the_plans() -> None:
     """Two classes, 6 out of class, seed 2: the tray stands beside the base, where the parked arm's shoulder (seen
     in perspective) hides the corner of the staging cell. A cross moved there once was read 12 mm off, untyped, and
     its pick slipped; now the run leaves the cell out of its plans (a notice says so), and no move ends there.
-    The compartments, all in view, stay in."""
+    The compartments, all in view, stay in. The cross set down in yellow_cross_0 ends propped on a wall, read
+    lying; with no free slot for the neighbour in the hand's way it cannot be stood up, so it is picked up as it
+    stands and put back, and the tray ends correct by both readings (before: not correct, left lying)."""
     from arrange.execute import ExecuteParams, execute
     from arrange.pipeline import PARK_SETTLE_STEPS, VIEW_RADIUS, _hidden, run_demo
     from arrange.plan import Plan, park_transit
@@ -179,3 +181,6 @@ def test_a_staging_cell_the_parked_arm_hides_is_left_out_of_the_plans() -> None:
     texts = [n["text"] for n in res.extras["notices"]]
     assert "staging_0 is partly hidden by the parked arm: left out of the plans" in texts
     assert all(m.slot != "staging_0" for m in res.moves)
+    assert any("as the yellow_cross the arm set down in yellow_cross_0, it is picked up as it stands and put back"
+               in t for t in texts)
+    assert res.correct, res.verdict
