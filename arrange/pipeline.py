@@ -29,7 +29,7 @@ from arrange.perception import DetectParams, detect, estimate_yaw, locate
 from arrange.perception.sanity import frame_fault
 from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, unpark_transit
 from arrange.problem import ANY_TYPE, Item, Placeholder, Problem
-from arrange.recall import Seen, recall, remember, set_down
+from arrange.recall import Seen, as_seen, recall, remember, set_down, set_down_where
 from arrange.runs import (
     LAID_DOWN,
     STOOD_UP,
@@ -243,14 +243,12 @@ class _Run:
         """A blob read lying that cannot be stood up, in the compartment the arm set an object of its guess down in
         (propped on a wall there rather than lying flat): picked up as it stands and put back as that object; the
         reading after it, or None when memory has no such object."""
-        s = next((s for s in self.memory if s.slot is not None and s.type == u.best_guess and s.slot.covers(u.xy)
-                  and s.slot.name not in self.bad_slots), None)
-        if s is None or s.slot is None:
+        s = set_down_where(self.memory, u)
+        if s is None or s.slot is None or s.slot.name in self.bad_slots:
             return None
         if s.yaw is not None:
             self.yaws[u.pixel] = s.yaw
-        pc = replace(s.piece, xy=u.xy, pixel=u.pixel, confidence=u.confidence, occluded=False)
-        _, after = self.move_one(pc, pieces, self.spec.slots.index(s.slot), rnd, section, (
+        _, after = self.move_one(as_seen(s, u), pieces, self.spec.slots.index(s.slot), rnd, section, (
             f"the object lying at ({u.xy[0]:.3f}, {u.xy[1]:.3f}) cannot be stood up; as the {s.type} the arm set down "
             f"in {s.slot.name}, it is picked up as it stands and put back"))
         return after

@@ -80,10 +80,19 @@ def recall(memory: tuple[Seen, ...], pieces: Pieces) -> tuple[Pieces, tuple[tupl
             left.append(u)
     if not found:
         return pieces, ()
-    more = tuple(replace(s.piece, xy=u.xy, pixel=u.pixel, confidence=u.confidence, occluded=False)
-                 for u, s in found)
+    more = tuple(as_seen(s, u) for u, s in found)
     return replace(pieces, pieces=pieces.pieces + more, unknown=tuple(left)), tuple(found)
 
 
 def _near(xy: tuple[float, float], others: Iterable[tuple[float, float]]) -> bool:
     return any(math.dist(xy, o) <= RECALL_DISTANCE for o in others)
+
+
+def as_seen(s: Seen, u: UnknownObject) -> Piece:
+    """The remembered object `s` where the untyped blob `u` stands now."""
+    return replace(s.piece, xy=u.xy, pixel=u.pixel, confidence=u.confidence, occluded=False)
+
+
+def set_down_where(memory: tuple[Seen, ...], u: UnknownObject) -> Seen | None:
+    """The object of `u`'s nearest guess that the arm set down in the compartment where `u` stands (None: none)."""
+    return next((s for s in memory if s.slot is not None and s.type == u.best_guess and s.slot.covers(u.xy)), None)
