@@ -236,17 +236,38 @@ def _nearest_takes_the_only_spot() -> Problem:
     return Problem(items, phs, START, START, "nearest_takes_the_only_spot", pick_cost=0.1)
 
 
+def test_where_the_nearest_pairs_run_out_the_greedy_takes_the_least_distance_assignment():
+    """The nearest-first pairs leave the green item no spot (the greedy answered `error` here); the assignment
+    of least total distance sends the red item on to its own spot and the green one to the "*" spot."""
+    p = _nearest_takes_the_only_spot()
+    g = solve(p, SolveParams(method="greedy"))
+    assert g.status == "feasible" and check(p, g.tour).feasible
+    assert {mv.item: mv.placeholder for mv in g.tour} == {0: 1, 1: 0}
+    assert g.cost == pytest.approx(solve(p, SolveParams(method="bruteforce")).cost)
+
+
+def _swap_behind_a_standing_item() -> Problem:
+    """Red and green items on each other's squares; the one spot either may pass through ("*") holds a yellow
+    item that may stay, and only a yellow spot is free. The greedy keeps the yellow item where it stands, so its
+    cycle finds no buffer; a plan moves the yellow item aside first."""
+    items = (Item((0.4, 0.0), "red", at=1), Item((0.3, 0.0), "green", at=0), Item((0.5, 0.0), "yellow", at=2))
+    phs = (Placeholder((0.3, 0.0), "red", fill=True), Placeholder((0.4, 0.0), "green", fill=True),
+           Placeholder((0.5, 0.0), "*"), Placeholder((0.6, 0.0), "yellow"))
+    return Problem(items, phs, START, START, "swap_behind_a_standing_item", pick_cost=0.1)
+
+
 def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it():
     """Where the greedy finds no plan (status error, and why), the heuristic's plan is the mip model's first
     one, and it says so; that plan meets the root LP bound, so the answer is `optimal` over the model's plans,
     as the mip's is (it said `feasible` with gap 0 before)."""
-    p = _nearest_takes_the_only_spot()
+    p = _swap_behind_a_standing_item()
     g = solve(p, SolveParams(method="greedy"))
-    assert g.status == "error" and g.message == "greedy: its nearest-first assignment left an item no spot to end on"
+    assert g.status == "error" and g.message == "greedy: a cycle of moves found no free spot to pass through"
     sol = solve(p, SolveParams(method="heuristic"))
     ref = solve(p, SolveParams(method="bruteforce"))
+    assert ref.status == "optimal" and [mv.item for mv in ref.tour][0] == 2
     assert sol.status == "optimal" and abs(sol.cost - ref.cost) < 1e-9 and sol.gap == 0.0
-    assert sol.message.startswith("the mip model's first plan (the greedy found none: its nearest-first")
+    assert sol.message.startswith("the mip model's first plan (the greedy found none: a cycle of moves")
     assert "optimal over plans in which" in sol.message
 
 

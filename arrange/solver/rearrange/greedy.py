@@ -14,7 +14,10 @@ The rule, step by step (ties always go to the lowest index):
    nearest the arm to the nearest empty spot it may stand on that is nobody's destination (its buffer), and
    carry it on to its destination once that is empty.
 
-Returns None when a step finds nothing (no pair left in 2-3, no buffer in 4). When step 4 finds no buffer
+Where steps 1-3 run out of pairs (the nearest-first pairs give an item the only spot another may end on),
+the baseline takes instead the assignment of least total distance that gives every item a spot where it may
+end and every `fill` spot an item (an item staying where it stands counts 0). Returns None when no such
+assignment exists or step 4 finds no buffer. When step 4 finds no buffer
 because the moves done first took every spot a cycle could pass through (the nearest-first assignment gives a
 free item the last spot of a cycle's type), the baseline starts again with cycles first: while a cycle waits, it
 takes the cycle's item nearest the arm to the nearest empty spot it may stand on, another move's destination
@@ -48,7 +51,32 @@ def _closest_pairs(d: np.ndarray, allowed: np.ndarray, rows: list[int], cols: li
 
 
 def greedy_destinations(layout: Layout) -> dict[int, int] | None:
-    """Steps 1-3: the end spot of every item that moves (items left out stay)."""
+    """Steps 1-3, or the least-distance assignment where they run out: the end spot of every item that moves
+    (items left out stay)."""
+    return _nearest_first(layout) or _least_distance(layout)
+
+
+def _least_distance(layout: Layout) -> dict[int, int] | None:
+    """Every item to a spot where it may end, every `fill` spot held, least total distance (staying costs 0);
+    None when there is no such assignment."""
+    from scipy.optimize import linear_sum_assignment
+
+    p = layout.problem
+    s = layout.start_spot
+    d = p.d_item_place.copy()
+    on = np.flatnonzero(s >= 0)
+    d[on, s[on]] = 0.0
+    # each fill spot held is worth more than all the distance an assignment can carry; forbidden pairs cost more
+    worth = 1.0 + float(d.sum())
+    cost = np.where(p.may_end, d, 4.0 * worth * (layout.m + 1)) - worth * layout.fill[None, :]
+    rows, cols = linear_sum_assignment(cost)
+    if len(rows) < layout.n or not p.may_end[rows, cols].all() or int(layout.fill[cols].sum()) < int(layout.fill.sum()):
+        return None
+    return {int(i): int(q) for i, q in zip(rows.tolist(), cols.tolist(), strict=True) if q != s[i]}
+
+
+def _nearest_first(layout: Layout) -> dict[int, int] | None:
+    """Steps 1-3: closest pairs first; None when they run out."""
     p = layout.problem
     may_end = p.may_end
     s = layout.start_spot
@@ -87,7 +115,7 @@ def greedy_plan(layout: Layout) -> Tour | None:
 def why_no_plan(layout: Layout) -> str:
     """Why `greedy_plan` found no plan (asked only when it found none)."""
     if greedy_destinations(layout) is None:
-        return "its nearest-first assignment left an item no spot to end on"
+        return "no assignment gives every item a spot where it may end and every fill spot an item"
     return "a cycle of moves found no free spot to pass through"
 
 
