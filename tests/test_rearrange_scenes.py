@@ -109,6 +109,10 @@ def test_pgn_final_position_and_errors_name_the_move() -> None:
         chess.position_of_pgn("1. e4 e5 2. Nf3 Qxh9 *")
     with pytest.raises(ValueError, match="no moves"):
         chess.position_of_pgn("[Event \"x\"]\n")
+    # a game of no moves, closed by its result, ends where it starts: the start position or its FEN header's
+    assert chess.position_of_pgn("[Event \"x\"]\n\n*\n") == chess.START_FEN
+    study = "4k3/8/8/8/8/8/4P3/4K3"
+    assert chess.position_of_pgn(f'[SetUp "1"]\n[FEN "{study} w - - 0 1"]\n\n1-0\n') == study
 
 
 def test_resorted_tray_has_misplaced_objects_and_a_staging_cell() -> None:

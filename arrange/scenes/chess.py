@@ -261,9 +261,10 @@ def _sample_from_position(rng: np.random.Generator, cfg: Config) -> SceneSpec:
 _PGN_RESULTS = ("1-0", "0-1", "1/2-1/2", "*")
 
 
-def _movetext(text: str) -> list[str]:
+def _movetext(text: str) -> tuple[list[str], bool]:
     """The move tokens of the first game of a PGN text: headers, comments, variations, NAGs, move numbers and
-    annotation marks left out; stops at the game's result or at the next game's headers."""
+    annotation marks left out; stops at the game's result or at the next game's headers. Also whether the
+    game's result closed them."""
     import re
 
     lines, seen_moves = [], False
@@ -281,20 +282,21 @@ def _movetext(text: str) -> list[str]:
         if shorter == body:
             break
         body = shorter
-    tokens = []
+    tokens: list[str] = []
     for tok in body.split():
         if tok in _PGN_RESULTS:
-            break
+            return tokens, True
         tok = re.sub(r"^\d+\.+", "", tok)  # "12.", "12...", or "12.e4" glued
         tok = tok.rstrip("!?")
         if tok and not tok.startswith("$"):
             tokens.append(tok)
-    return tokens
+    return tokens, False
 
 
 def position_of_pgn(text: str, source: str = "PGN") -> str:
     """The FEN placement at the end of the first game of a PGN text (from the standard start, or from its
-    FEN header); ValueError naming the move, by its number, that does not parse or is not legal there."""
+    FEN header; a game of no moves ends where it starts); ValueError naming the move, by its number, that does
+    not parse or is not legal there."""
     import re
 
     fen = re.search(r'^\s*\[FEN\s+"([^"]*)"\]', text, flags=re.MULTILINE)
@@ -302,8 +304,8 @@ def position_of_pgn(text: str, source: str = "PGN") -> str:
         board = pychess.Board(fen.group(1)) if fen else pychess.Board()
     except ValueError as e:
         raise ValueError(f"{source}: its FEN header is not a FEN: {e}") from None
-    tokens = _movetext(text)
-    if not tokens:
+    tokens, ended = _movetext(text)
+    if not tokens and not ended:  # a game of no moves still ends with its result ("*"): its start position
         raise ValueError(f"{source}: no moves found (expected a game in PGN: numbered moves like '1. e4 e5')")
     for tok in tokens:
         label = f"{board.fullmove_number}{'.' if board.turn == pychess.WHITE else '...'} {tok}"
