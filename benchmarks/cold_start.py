@@ -37,14 +37,19 @@ def arrange_cmd() -> list[str]:
 
 
 def instances() -> list[tuple[str, list[str], Problem]]:
-    """(what it is, arrange solve arguments, problem) for a time-frame, a chess and a 100-pair instance."""
+    """(what it is, arrange solve arguments, problem) for a time-frame, a chess and a 100-pair instance, and two
+    rearrangements (a tiny cycle through a buffer, a board reset)."""
     tf = datasets.path("timeframe46", "tf46_01.json")
     chess = datasets.path("typed", "chess", "chess_01.json")
     csv = datasets.author_csv("100")
+    tiny = datasets.path("rearrange", "tiny", "rearrange_11_08.json")
+    board = datasets.path("rearrange", "chess", "legal_1750_reset.json")
     return [
         ("time-frame, 16 items in sections", [str(tf)], load(tf)),
         ("chess, 32 pieces of 12 types", [str(chess)], load(chess)),
         ("100 pairs, one type", [str(csv), "--experiment", "1000"], load_author_csv(csv, 1000)),
+        ("rearrangement, 4-cycle through a buffer", [str(tiny)], load(tiny)),
+        ("rearrangement, a board reset (11 moves)", [str(board)], load(board)),
     ]
 
 
@@ -139,7 +144,8 @@ def main(argv: list[str] | None = None) -> int:
                      f"{med[name] - base_pass:+.3f} | {med_cpu[name]:.3f} | {med_cpu[name] - cpu_np:+.3f} | {ip} "
                      f"| {ok} |")
     lines += ["", "Every `arrange solve` row loads only what the problem needs (numpy, highspy and the compiled "
-              "kernels; no numba, scipy, pulp or simulation packages), and `arrange chess --help` loads none of them.",
+              "kernels; no numba, scipy, pulp or simulation packages; numpy.random only for a rearrangement's local "
+              "search), and `arrange chess --help` loads none of them.",
               ""]
     args.out.write_text("\n".join(lines))
     print("\n".join(lines))

@@ -52,14 +52,19 @@ def test_kernels_are_compiled_by_the_install() -> None:
     ["solve", str(author_csv("100")), "--experiment", "1000", "--json"],
     ["solve", str(path("typed", "packing", "packing_01.json")), "--method", "heuristic", "--json"],
     ["solve", str(path("typed", "tiny", "tiny_01.json")), "--method", "greedy", "--json"],
-], ids=["time-frame", "chess", "100-pairs", "heuristic", "greedy"])
+    ["solve", str(path("rearrange", "tiny", "rearrange_11_08.json")), "--json"],
+    ["solve", str(path("rearrange", "chess", "legal_1750_reset.json")), "--json"],
+    ["solve", str(path("rearrange", "tiny", "rearrange_11_13.json")), "--method", "greedy", "--json"],
+], ids=["time-frame", "chess", "100-pairs", "heuristic", "greedy", "rearrangement", "board-reset",
+        "rearrangement-greedy"])
 def test_solve_loads_only_what_it_needs(argv: list[str]) -> None:
     """`arrange solve` loads numpy (and HiGHS for mip and heuristic), never numba, scipy, pulp, numpy.random or
-    the demos' packages."""
+    the demos' packages; a rearrangement's local search draws its kicks from numpy.random."""
     got = loaded_by(*argv)
     assert got["numpy"]
     assert got["highspy"] == ("greedy" not in argv)
-    assert [m for m in (*HEAVY, "numpy.random") if got[m]] == []
+    rearranging = "rearrange" in argv[1] and "greedy" not in argv
+    assert [m for m in (*HEAVY, *(() if rearranging else ("numpy.random",))) if got[m]] == []
 
 
 def test_chess_help_loads_nothing_heavy() -> None:

@@ -21,3 +21,15 @@ cpdef void _pairs_kernel(int64_t n, const int64_t[::1] indptr, const int64_t[::1
 @cython.locals(k=Py_ssize_t, a=int64_t, b=int64_t, count=int64_t, r=int64_t)
 cpdef int64_t _label_kernel(int64_t n, const int64_t[::1] u, const int64_t[::1] v, int64_t[::1] parent,
                             int64_t[::1] labels) noexcept
+
+@cython.locals(up=Py_ssize_t)
+cdef void _sift_up(int64_t[::1] hnode, double[::1] hkey, int64_t[::1] pos, Py_ssize_t i) noexcept
+
+@cython.locals(lo=Py_ssize_t)
+cdef void _sift_down(int64_t[::1] hnode, double[::1] hkey, int64_t[::1] pos, Py_ssize_t i, Py_ssize_t size) noexcept
+
+@cython.locals(r=Py_ssize_t, a=int64_t, s=int64_t, size=Py_ssize_t, u=int64_t, du=double, k=int64_t, b=int64_t,
+               nd=double)
+cpdef void _dijkstra_kernel(int64_t n, const int64_t[::1] indptr, const int64_t[::1] head, const double[::1] w,
+                            const int64_t[::1] sources, double[:, ::1] dist, int64_t[:, ::1] pred,
+                            int64_t[::1] hnode, double[::1] hkey, int64_t[::1] pos) noexcept

@@ -1,8 +1,9 @@
-"""Max flows and min cuts on small capacitated graphs, and connected parts.
+"""Max flows and min cuts on small capacitated graphs, shortest paths, and connected parts.
 
 Used to separate subtour cuts (from the start to every other node) and the rearrangement model's order cuts
 (between given pairs): on an LP answer the flows are small, so each needs only a few augmenting paths
-(breadth-first, Edmonds-Karp). The kernels are plain loops over arrays, compiled ahead of time with Cython at
+(breadth-first, Edmonds-Karp). Shortest paths (Dijkstra, binary heap) find the rearrangement model's conflict
+rows. The kernels are plain loops over arrays, compiled ahead of time with Cython at
 install (types in `flows.pxd`), ordinary Python otherwise (same results).
 """
 
@@ -174,6 +175,99 @@ def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: in
                          not smallest, sides, values, covered, np.empty(len(cap)), np.empty(n, dtype=np.int64),
                          np.empty(n, dtype=np.int64))
     return sides[:count], values[:count]
+
+
+def _sift_up(hnode, hkey, pos, i) -> None:  # type: ignore[no-untyped-def]
+    """Move heap entry i up to its place (min-heap on hkey; pos[node] is the node's entry)."""
+    while i > 0:
+        up = (i - 1) // 2
+        if hkey[up] <= hkey[i]:
+            return
+        hnode[up], hnode[i] = hnode[i], hnode[up]
+        hkey[up], hkey[i] = hkey[i], hkey[up]
+        pos[hnode[i]] = i
+        pos[hnode[up]] = up
+        i = up
+
+
+def _sift_down(hnode, hkey, pos, i, size) -> None:  # type: ignore[no-untyped-def]
+    """Move heap entry i down to its place among the first `size` entries."""
+    while True:
+        lo = 2 * i + 1
+        if lo >= size:
+            return
+        if lo + 1 < size and hkey[lo + 1] < hkey[lo]:
+            lo += 1
+        if hkey[i] <= hkey[lo]:
+            return
+        hnode[lo], hnode[i] = hnode[i], hnode[lo]
+        hkey[lo], hkey[i] = hkey[i], hkey[lo]
+        pos[hnode[i]] = i
+        pos[hnode[lo]] = lo
+        i = lo
+
+
+def _dijkstra_kernel(n, indptr, head, w, sources, dist, pred, hnode, hkey, pos) -> None:  # type: ignore[no-untyped-def]
+    """For each source r: dist[r] and pred[r] (the node before each on a shortest path; -1: none) over arcs of
+    non-negative weight, by Dijkstra with a binary heap."""
+    for r in range(len(sources)):
+        for a in range(n):
+            dist[r, a] = INFINITY
+            pred[r, a] = -1
+            pos[a] = -1
+        s = sources[r]
+        dist[r, s] = 0.0
+        hnode[0] = s
+        hkey[0] = 0.0
+        pos[s] = 0
+        size = 1
+        while size > 0:
+            u = hnode[0]
+            size -= 1
+            pos[u] = -2  # settled
+            if size > 0:
+                hnode[0] = hnode[size]
+                hkey[0] = hkey[size]
+                pos[hnode[0]] = 0
+                _sift_down(hnode, hkey, pos, 0, size)
+            du = dist[r, u]
+            for k in range(indptr[u], indptr[u + 1]):
+                b = head[k]
+                if pos[b] == -2:
+                    continue
+                nd = du + w[k]
+                if nd < dist[r, b]:
+                    dist[r, b] = nd
+                    pred[r, b] = u
+                    if pos[b] == -1:
+                        hnode[size] = b
+                        hkey[size] = nd
+                        pos[b] = size
+                        size += 1
+                        _sift_up(hnode, hkey, pos, size - 1)
+                    else:
+                        hkey[pos[b]] = nd
+                        _sift_up(hnode, hkey, pos, pos[b])
+
+
+def shortest_paths(n: int, tail: np.ndarray, head: np.ndarray, weight: np.ndarray,
+                   sources: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest paths from each of `sources` over the arcs tail -> head of non-negative `weight` (parallel arcs
+    allowed): (dist, pred), one row per source; dist inf and pred -1 where a node is out of reach, pred -1 at
+    the source."""
+    if len(weight) and float(np.min(weight)) < 0.0:
+        raise ValueError("shortest_paths: weights must be non-negative")
+    order = np.lexsort((head, tail))
+    t = np.asarray(tail, dtype=np.int64)[order]
+    hd = np.ascontiguousarray(np.asarray(head, dtype=np.int64)[order])
+    wt = np.ascontiguousarray(np.asarray(weight, dtype=float)[order])
+    indptr = np.searchsorted(t, np.arange(n + 1)).astype(np.int64)
+    src = np.ascontiguousarray(sources, dtype=np.int64)
+    dist = np.empty((len(src), n))
+    pred = np.empty((len(src), n), dtype=np.int64)
+    _dijkstra_kernel(int(n), indptr, hd, wt, src, dist, pred, np.empty(n, dtype=np.int64), np.empty(n),
+                     np.empty(n, dtype=np.int64))
+    return dist, pred
 
 
 def _label_kernel(n, u, v, parent, labels) -> int:  # type: ignore[no-untyped-def]

@@ -10,8 +10,8 @@ def matching_size(allowed: np.ndarray) -> int:
     allowed pair (a rectangular assignment in which a barred pair costs 1)."""
     if allowed.size == 0:
         return 0
-    from scipy.optimize import linear_sum_assignment
+    from arrange.solver.linalg import linear_assignment
 
     barred = (~allowed.astype(bool)).astype(float)
-    rows, cols = linear_sum_assignment(barred)
+    rows, cols = linear_assignment(barred)
     return int(np.sum(barred[rows, cols] == 0))

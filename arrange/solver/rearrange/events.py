@@ -340,22 +340,19 @@ class EventModel:
     def separate_conflicts(self, x: np.ndarray, tol: float = 1e-6, max_cuts: int = 200) -> list[ConflictRow]:
         """Violated conflict rows: a cycle of used arcs (weight 1 - x) and precedence pairs X -> Y (weight 0)
         lighter than 1 cannot be all used, since every visited X must come before its Y (shortest paths)."""
-        from scipy.sparse import csr_array
-        from scipy.sparse.csgraph import dijkstra
+        from arrange.solver.flows import shortest_paths
 
         xa = x[: self.n_arcs]
         on = np.flatnonzero(xa > tol)
         if not len(on) or not len(self.pairs):
             return []
-        eps = 1e-9  # csgraph drops explicit zeros
+        eps = 1e-9  # a pair or a fully used arc weighs a little: among equal cycles the one of fewer arcs
         tails = np.concatenate([self.tail[on], self.pairs[:, 0]])
         heads = np.concatenate([self.head[on], self.pairs[:, 1]])
         weights = np.concatenate([np.maximum(1.0 - xa[on], eps), np.full(len(self.pairs), eps)])
-        graph = csr_array((weights, (tails, heads)), shape=(self.n_nodes, self.n_nodes))
-        graph.sum_duplicates()
         starts = np.unique(self.head[on])
         row_of = {int(v): k for k, v in enumerate(starts.tolist())}
-        dist, pred = dijkstra(graph, directed=True, indices=starts, return_predecessors=True)
+        dist, pred = shortest_paths(self.n_nodes, tails, heads, weights, starts)
         out: list[ConflictRow] = []
         seen: set[tuple[int, ...]] = set()
         for k in on[np.argsort(-xa[on])].tolist():

@@ -59,7 +59,7 @@ def greedy_destinations(layout: Layout) -> dict[int, int] | None:
 def _least_distance(layout: Layout) -> dict[int, int] | None:
     """Every item to a spot where it may end, every `fill` spot held, least total distance (staying costs 0);
     None when there is no such assignment."""
-    from scipy.optimize import linear_sum_assignment
+    from arrange.solver.linalg import linear_assignment
 
     p = layout.problem
     s = layout.start_spot
@@ -69,7 +69,7 @@ def _least_distance(layout: Layout) -> dict[int, int] | None:
     # each fill spot held is worth more than all the distance an assignment can carry; forbidden pairs cost more
     worth = 1.0 + float(d.sum())
     cost = np.where(p.may_end, d, 4.0 * worth * (layout.m + 1)) - worth * layout.fill[None, :]
-    rows, cols = linear_sum_assignment(cost)
+    rows, cols = linear_assignment(cost)
     if len(rows) < layout.n or not p.may_end[rows, cols].all() or int(layout.fill[cols].sum()) < int(layout.fill.sum()):
         return None
     return {int(i): int(q) for i, q in zip(rows.tolist(), cols.tolist(), strict=True) if q != s[i]}

@@ -120,11 +120,11 @@ class Layout:
 def _end_matching_exists(may_end: np.ndarray, fill: np.ndarray) -> bool:
     """An assignment of every item to a distinct placeholder it may end on that covers every fill spot (a
     rectangular assignment: forbidden pairs cost a large penalty, each fill spot used earns 1)."""
-    from scipy.optimize import linear_sum_assignment
+    from arrange.solver.linalg import linear_assignment
 
     n, _ = may_end.shape
     cost = np.where(may_end, 0.0, 1e6) - np.where(fill, 1.0, 0.0)[None, :]
-    rows, cols = linear_sum_assignment(cost)
+    rows, cols = linear_assignment(cost)
     if len(rows) < n or not may_end[rows, cols].all():
         return False
     return int(fill[cols].sum()) == int(fill.sum())
