@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed
 .PHONY: demo test test-slow lint typecheck bench clean
 
 # the solver kernels are compiled at install: a change to their sources rebuilds them
-KERNELS := $(wildcard arrange/solver/*.pxd) arrange/solver/localsearch.py arrange/solver/flows.py arrange/solver/linalg.py
+KERNELS := $(wildcard arrange/solver/*.pxd) arrange/solver/localsearch.py arrange/solver/flows.py arrange/solver/linalg.py arrange/solver/movegains.py
 
 $(STAMP): pyproject.toml setup.py $(KERNELS)
 	$(PYTHON) -m venv $(VENV)

@@ -11,7 +11,7 @@ import sys
 
 from setuptools import Extension, setup
 
-KERNELS = ("localsearch", "flows", "linalg")
+KERNELS = ("localsearch", "flows", "linalg", "movegains")
 DIRECTIVES = {
     "language_level": 3,
     "boundscheck": False,

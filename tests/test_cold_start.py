@@ -14,7 +14,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from arrange.datasets import author_csv, path
-from arrange.solver import flows, linalg, localsearch
+from arrange.solver import flows, linalg, localsearch, movegains
 
 # packages a solve must not load: numba is gone, scipy is for the shaking method only, pulp for --method pulp,
 # and the simulation, perception and video stacks belong to the demos
@@ -41,7 +41,7 @@ def test_kernels_are_compiled_by_the_install() -> None:
     cc = shlex.split(sysconfig.get_config_var("CC") or "cc")[0]
     if shutil.which(cc) is None:
         pytest.skip(f"no C compiler ({cc}): the kernels run as plain Python here")
-    for mod in (localsearch, flows, linalg):
+    for mod in (localsearch, flows, linalg, movegains):
         assert not mod.__file__.endswith(".py"), f"{mod.__name__} runs from its source: rebuild with pip install -e ."
     assert localsearch.COMPILED
 

@@ -1,8 +1,8 @@
 """Whether the solver's kernels run compiled, and one warning when they run as plain Python or are stale.
 
-The kernel modules (`localsearch`, `flows`, `linalg`) are compiled with Cython at install; a compiled module
-shadows its .py source. Without a compiler the source runs as plain Python (same results, much slower); a
-compiled module older than its source would run the old logic, so both get a one-line warning on the
+The kernel modules (`localsearch`, `flows`, `linalg`, `movegains`) are compiled with Cython at install; a
+compiled module shadows its .py source. Without a compiler the source runs as plain Python (same results, much
+slower); a compiled module older than its source would run the old logic, so both get a one-line warning on the
 `arrange.solver` logger (shown on stderr when logging is not configured).
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-KERNELS = ("localsearch", "flows", "linalg")
+KERNELS = ("localsearch", "flows", "linalg", "movegains")
 STALE_SLACK_S = 5.0
 _warned: set[str] = set()
 

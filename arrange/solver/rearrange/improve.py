@@ -3,10 +3,10 @@ exchange the end spots of two items, or send an item's last move to a free spot;
 (exchange two neighbouring runs, exchange two end spots) and search again (iterated local search).
 
 A plan is a list of moves (item, placeholder). Every neighbour's change of cost is computed for the whole
-neighbourhood at once from the fixed pick and place points of the moves (numpy); candidates that improve are
-simulated in order of their gain (`Sim.cost`: occupancy move by move and the end state), and the first that
-passes is taken. The kicks come from a seeded generator and their number is fixed, so the same plan comes
-back on every run unless the deadline stops the search first.
+neighbourhood at once from the fixed pick and place points of the moves (one compiled pass, `movegains`);
+candidates that improve are simulated in order of their gain (`Sim.cost`: occupancy move by move and the end
+state), and the first that passes is taken. The kicks come from a seeded generator and their number is fixed,
+so the same plan comes back on every run unless the deadline stops the search first.
 """
 
 from __future__ import annotations
@@ -86,10 +86,6 @@ class Sim:
         return tail, head
 
 
-def _dist(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2))
-
-
 def _last_moves(plan: Plan) -> list[int]:
     """The position in the plan of each moving item's last move, items in the order of their first move."""
     last: dict[int, int] = {}
@@ -101,54 +97,23 @@ def _last_moves(plan: Plan) -> list[int]:
 def candidates(sim: Sim, plan: Plan, limit: int = TRIES) -> tuple[np.ndarray, np.ndarray]:
     """The neighbours that the fixed-point arithmetic says are cheaper, best first, at most `limit`: their
     changes of cost, and rows (kind, a, b, c). Kinds: 0 relocate run [a, a+c) before move b; 1 reverse run
-    [a, b]; 2 exchange the end spots of moves a and b; 3 send move a to placeholder b."""
-    n = len(plan)
+    [a, b]; 2 exchange the end spots of moves a and b; 3 send move a to placeholder b (one compiled pass,
+    `movegains`)."""
+    from arrange.solver.movegains import neighbour_gains
+
     tail, head = sim.points(plan)
-    d = _dist(tail, head)  # d[u, v]: from move u-1's place point (u = 0: the start) to move v's pick point
-    diag = np.diag(d)
-    gains: list[np.ndarray] = []
-    rows: list[np.ndarray] = []
+    fin, items, spots, loose, free = _end_moves(sim, plan)
+    g, rows = neighbour_gains(tail, head, sim.place_xy, sim.may_end, fin, items, spots, loose, free, GAIN)
+    order = np.argsort(g, kind="stable")[:limit]
+    return g[order], rows[order]
 
-    def keep(delta: np.ndarray, kind: int, a: np.ndarray, b: np.ndarray, c: int | np.ndarray = 0) -> None:
-        hit = delta < -GAIN
-        if hit.any():
-            gains.append(delta[hit])
-            shape = delta.shape
-            cols = [np.full(shape, kind), np.broadcast_to(a, shape), np.broadcast_to(b, shape),
-                    np.broadcast_to(c, shape)]
-            rows.append(np.stack([x[hit] for x in cols], axis=1))
 
-    pos = np.arange(n + 1)
-    for run in (1, 2, 3):
-        if run >= n:
-            break
-        a = np.arange(n - run + 1)[:, None]
-        b = pos[None, :]
-        delta = d[b, a] + d[a + run, b] - diag[b] - diag[a] - diag[a + run] + d[a, a + run]
-        keep(np.where((b < a) | (b > a + run), delta, np.inf), 0, a, b, run)
-    if n >= 2:
-        r = np.zeros(n + 1)
-        mid = np.arange(1, n)
-        r[mid] = d[mid + 1, mid - 1]
-        rsum = np.cumsum(r)  # rsum[j] = r[1] + ... + r[j]
-        dsum = np.concatenate([[0.0], np.cumsum(diag)])  # dsum[j] = diag[0] + ... + diag[j-1]
-        a = np.arange(n)[:, None]
-        b = np.arange(n)[None, :]
-        old = dsum[np.minimum(b + 2, n + 1)] - dsum[a]  # the legs into moves a .. b+1
-        delta = d[a, b] + d[a + 1, np.minimum(b + 1, n)] + rsum[b] - rsum[a] - old
-        keep(np.where(b > a, delta, np.inf), 1, a, b)
+def _end_moves(sim: Sim, plan: Plan) -> tuple[np.ndarray, ...]:
+    """The positions of the items' last moves (sorted), their items and spots, which of them end off the fill
+    spots, and the spots that are not fill spots and that nobody ends on."""
     fin = np.array(sorted(_last_moves(plan)), dtype=np.int64)
     items = np.array([plan[k][0] for k in fin], dtype=np.int64)
     spots = np.array([plan[k][1] for k in fin], dtype=np.int64)
-    pick, nxt = head[fin], head[fin + 1]
-    carry = _dist(pick, sim.place_xy[spots])  # carry[x, y]: move x's item to move y's spot
-    onward = _dist(sim.place_xy[spots], nxt)  # onward[x, y]: from move x's spot to the pick after move y
-    cd, od = np.diag(carry), np.diag(onward)
-    delta = carry + carry.T - cd[:, None] - cd[None, :] + onward.T - od[:, None] + onward - od[None, :]
-    ok = sim.may_end[items[:, None], spots[None, :]] & sim.may_end[items[None, :], spots[:, None]]
-    ok &= np.triu(np.ones(ok.shape, dtype=bool), 1)
-    keep(np.where(ok, delta, np.inf), 2, fin[:, None], fin[None, :])
-    # a last move that ends off the fill spots, sent to a spot that nobody ends on
     taken = np.zeros(sim.m, dtype=bool)
     taken[spots] = True
     moved = np.zeros(sim.n, dtype=bool)
@@ -157,16 +122,7 @@ def candidates(sim: Sim, plan: Plan, limit: int = TRIES) -> tuple[np.ndarray, np
     taken[sim.at_arr[stays]] = True
     free = np.flatnonzero(~taken & ~sim.fill_mask)
     loose = np.flatnonzero(~sim.fill_mask[spots])
-    if len(free) and len(loose):
-        to = sim.place_xy[free]
-        delta = _dist(pick[loose], to) - cd[loose][:, None] + _dist(nxt[loose], to) - od[loose][:, None]
-        keep(np.where(sim.may_end[items[loose][:, None], free[None, :]], delta, np.inf), 3, fin[loose][:, None],
-             free[None, :])
-    if not gains:
-        return np.zeros(0), np.zeros((0, 4), dtype=np.int64)
-    g = np.concatenate(gains)
-    order = np.argsort(g, kind="stable")[:limit]
-    return g[order], np.concatenate(rows)[order]
+    return fin, items, spots, loose, free
 
 
 def apply(plan: Plan, kind: int, a: int, b: int, c: int) -> Plan:
