@@ -22,6 +22,8 @@ cpdef void _pairs_kernel(int64_t n, const int64_t[::1] indptr, const int64_t[::1
 cpdef int64_t _label_kernel(int64_t n, const int64_t[::1] u, const int64_t[::1] v, int64_t[::1] parent,
                             int64_t[::1] labels) noexcept
 
+cdef inline void _swap(int64_t[::1] hnode, double[::1] hkey, int64_t[::1] pos, Py_ssize_t i, Py_ssize_t j) noexcept
+
 @cython.locals(up=Py_ssize_t)
 cdef void _sift_up(int64_t[::1] hnode, double[::1] hkey, int64_t[::1] pos, Py_ssize_t i) noexcept
 

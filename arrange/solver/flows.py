@@ -177,16 +177,21 @@ def source_min_cuts(n: int, u: np.ndarray, v: np.ndarray, w: np.ndarray, src: in
     return sides[:count], values[:count]
 
 
+def _swap(hnode, hkey, pos, i, j) -> None:  # type: ignore[no-untyped-def]
+    """Exchange heap entries i and j (pos[node] is the node's entry)."""
+    hnode[i], hnode[j] = hnode[j], hnode[i]
+    hkey[i], hkey[j] = hkey[j], hkey[i]
+    pos[hnode[i]] = i
+    pos[hnode[j]] = j
+
+
 def _sift_up(hnode, hkey, pos, i) -> None:  # type: ignore[no-untyped-def]
-    """Move heap entry i up to its place (min-heap on hkey; pos[node] is the node's entry)."""
+    """Move heap entry i up to its place (min-heap on hkey)."""
     while i > 0:
         up = (i - 1) // 2
         if hkey[up] <= hkey[i]:
             return
-        hnode[up], hnode[i] = hnode[i], hnode[up]
-        hkey[up], hkey[i] = hkey[i], hkey[up]
-        pos[hnode[i]] = i
-        pos[hnode[up]] = up
+        _swap(hnode, hkey, pos, up, i)
         i = up
 
 
@@ -200,10 +205,7 @@ def _sift_down(hnode, hkey, pos, i, size) -> None:  # type: ignore[no-untyped-de
             lo += 1
         if hkey[i] <= hkey[lo]:
             return
-        hnode[lo], hnode[i] = hnode[i], hnode[lo]
-        hkey[lo], hkey[i] = hkey[i], hkey[lo]
-        pos[hnode[i]] = i
-        pos[hnode[lo]] = lo
+        _swap(hnode, hkey, pos, lo, i)
         i = lo
 
 
