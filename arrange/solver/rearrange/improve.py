@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from arrange.solver.control import SolveControl, stopped
+from arrange.solver.movegains import neighbour_gains
 from arrange.solver.rearrange.layout import Layout
 from arrange.solver.types import Move, Tour
 
@@ -99,8 +100,6 @@ def candidates(sim: Sim, plan: Plan, limit: int = TRIES) -> tuple[np.ndarray, np
     changes of cost, and rows (kind, a, b, c). Kinds: 0 relocate run [a, a+c) before move b; 1 reverse run
     [a, b]; 2 exchange the end spots of moves a and b; 3 send move a to placeholder b (one compiled pass,
     `movegains`)."""
-    from arrange.solver.movegains import neighbour_gains
-
     tail, head = sim.points(plan)
     fin, items, spots, loose, free = _end_moves(sim, plan)
     g, rows = neighbour_gains(tail, head, sim.place_xy, sim.may_end, fin, items, spots, loose, free, GAIN)
