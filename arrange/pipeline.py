@@ -266,11 +266,9 @@ class _Run:
 
     def clear_way(self, pieces: Pieces, lying: UnknownObject, blocker: tuple[float, float], rnd: int,
                   section: int) -> Pieces | None:
-        """Move the object standing in the way of gripping a lying one to the nearest free slot it may take at
-        least CLEAR_DISTANCE from the lying object, or else (a crowded tray) to the nearest where it would not be
-        in the way, a slot that must end empty (a staging cell, which a repair round empties again) last; the
-        reading after it, or None when the blocker is no typed object, no such slot is free or the move failed
-        (the lying object is then left for a later round)."""
+        """Move the object standing in the way of gripping a lying one to a free slot of its class
+        (`clearing_slot`); the reading after it, or None when the blocker is no typed object, no such slot is
+        free or the move failed (the lying object is then left for a later round)."""
         lying_xy = lying.xy
         pc = min(pieces.pieces, key=lambda p: math.hypot(p.xy[0] - blocker[0], p.xy[1] - blocker[1]), default=None)
         if pc is None or math.hypot(pc.xy[0] - blocker[0], pc.xy[1] - blocker[1]) > 0.005:
@@ -279,15 +277,11 @@ class _Run:
         free = sorted((math.hypot(s.pos[0] - pc.xy[0], s.pos[1] - pc.xy[1]), k) for k, s in enumerate(self.spec.slots)
                       if not (s.fill or s.type not in (ANY_TYPE, pc.type) or s.name in self.bad_slots
                               or any(s.covers(xy, 0.005) for xy in seen)))
-        far = [c for c in free if math.dist(self.spec.slots[c[1]].pos[:2], lying_xy) >= CLEAR_DISTANCE
-               and not self.spec.slots[c[1]].keep_empty]
-        # a crowded tray: the nearest slot out of the way, a staging cell last (a repair round empties it again)
-        near = sorted(free, key=lambda c: (self.spec.slots[c[1]].keep_empty, c))
-        best = far[0] if far else next((c for c in near if self._out_of_the_way(pieces, lying, pc, c[1])), None)
+        best = clearing_slot(self.spec.slots, free, lying_xy, lambda k: self._out_of_the_way(pieces, lying, pc, k))
         if best is None:
             return None
-        slot = self.spec.slots[best[1]]
-        outcome, after = self.move_one(pc, pieces, best[1], rnd, section, (
+        slot = self.spec.slots[best]
+        outcome, after = self.move_one(pc, pieces, best, rnd, section, (
             f"the {pc.type} at ({pc.xy[0]:.3f}, {pc.xy[1]:.3f}) stands in the way of gripping the object lying at "
             f"({lying_xy[0]:.3f}, {lying_xy[1]:.3f}): moved to {slot.name}"))
         return after if outcome == "placed" else None
@@ -570,6 +564,19 @@ HIDDEN_ABOVE = 0.015  # m above the scene's tallest kind: something this high ov
 
 HIDDEN_RADIUS = 0.04  # m, around a spot: the arm above any of it may hide or cut the object standing there
 VIEW_RADIUS = 0.015  # m, around a slot's centre: the parked arm over any of it hides part of what stands there
+
+
+def clearing_slot(slots: Sequence[Slot], free: list[tuple[float, int]], lying_xy: tuple[float, float],
+                  out_of_the_way: Callable[[int], bool]) -> int | None:
+    """Where an object in the way of gripping a lying one goes, among `free` (distance from the object, slot
+    index), nearest first: the nearest at least CLEAR_DISTANCE from the lying object that may keep it; else (a
+    crowded tray) the nearest for which `out_of_the_way` holds, a slot that must end empty (a staging cell,
+    which a repair round empties again) last; None when there is none."""
+    far = [k for _, k in free if math.dist(slots[k].pos[:2], lying_xy) >= CLEAR_DISTANCE and not slots[k].keep_empty]
+    if far:
+        return far[0]
+    near = sorted(free, key=lambda c: (slots[c[1]].keep_empty, c))
+    return next((k for _, k in near if out_of_the_way(k)), None)
 
 
 def _seen(pieces: Pieces) -> list[tuple[float, float]]:

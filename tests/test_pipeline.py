@@ -10,7 +10,7 @@ import pytest
 from arrange.camera import project
 from arrange.perceived import Piece, Pieces
 from arrange.perception.yaw import cap_yaw, yaw_offset
-from arrange.pipeline import prepare
+from arrange.pipeline import CLEAR_DISTANCE, clearing_slot, prepare
 from arrange.record import _FrameWorld
 from arrange.runs import DemoConfig, Seeds
 from arrange.scenes import task_of
@@ -18,6 +18,7 @@ from arrange.scenes.chess import board_differences, square_center
 from arrange.scenes.kinds import PACK_KINDS
 from arrange.scenes.packing import slot_differences
 from arrange.scenes.rig import overhead_camera
+from arrange.scenes.spec import Slot
 
 
 @pytest.mark.parametrize("kw,field", [
@@ -184,3 +185,22 @@ def test_a_staging_cell_the_parked_arm_hides_is_left_out_of_the_plans() -> None:
     assert any("as the yellow_cross the arm set down in yellow_cross_0, it is picked up as it stands and put back"
                in t for t in texts)
     assert res.correct, res.verdict
+
+
+def test_an_object_in_the_way_goes_far_if_it_can_else_near_and_out_of_the_way_a_staging_cell_last() -> None:
+    """A lying object at the origin; compartments at 5, 10 and 20 cm and a staging cell at 6 cm. With the far
+    compartment free it is taken (the staging cell never, however near); without it, the nearest compartment
+    out of the way, the staging cell only when no compartment is; none when nothing is out of the way."""
+    def slot(name: str, x: float, keep_empty: bool = False) -> Slot:
+        return Slot(name, "*" if keep_empty else "cube", (x, 0.0, 0.0), (0.04, 0.04), keep_empty=keep_empty)
+
+    slots = [slot("c5", 0.05), slot("c10", 0.10), slot("c20", 0.20), slot("staging_0", 0.06, keep_empty=True)]
+    assert slots[2].pos[0] >= CLEAR_DISTANCE > slots[1].pos[0]
+    free = sorted((abs(s.pos[0] - 0.02), k) for k, s in enumerate(slots))  # the object in the way stands at 2 cm
+    everywhere = lambda k: True  # noqa: E731
+    assert clearing_slot(slots, free, (0.0, 0.0), everywhere) == 2
+    near = [c for c in free if c[1] != 2]
+    assert clearing_slot(slots, near, (0.0, 0.0), everywhere) == 0
+    assert clearing_slot(slots, near, (0.0, 0.0), lambda k: k != 0) == 1
+    assert clearing_slot(slots, near, (0.0, 0.0), lambda k: k == 3) == 3
+    assert clearing_slot(slots, near, (0.0, 0.0), lambda k: False) is None

@@ -387,13 +387,16 @@ def test_a_cylinder_pushed_over_in_its_own_compartment_is_stood_up_with_the_way_
     """Four classes, all 12 out of class: a cross's pick between full compartments pushes the cylinder beside it
     to 72 degrees in its own compartment, propped on a wall. Perception reads it lying, memory types it as the
     cylinder; picked up as if upright it stays as it was, so it is stood up: three neighbours move out of the
-    hand's way (the last, with no compartment of its class out of the way, into the staging cell, which the
-    repair round empties), and the tray ends correct by both readings. Before, it stayed pushed over."""
+    hand's way, each to the nearest compartment of its class out of the way or, where none is, into the staging
+    cell, which a repair round empties (the third went there on the machine this test was written on, and goes
+    to a prism compartment on another with the same package versions), and the tray ends correct by
+    both readings. Before, it stayed pushed over."""
     doc = _pack_correct(tmp_path, "--objects", "12", "--classes", "4", "--resort", "12", "--seed", "8")
     texts = [n["text"] for n in doc["notices"]]
     assert any("green_cylinder_1: picked up and put back" in t for t in texts)
     cleared = [t for t in texts if "stands in the way of gripping the object lying" in t]
-    assert len(cleared) == 3 and cleared[-1].endswith("moved to staging_0")
+    assert len(cleared) == 3
+    assert all(re.search(r"the (\w+) at .*: moved to (\1_\d+|staging_0)$", t) for t in cleared)
 
 @pytest.mark.parametrize("lean", [12.0, 14.0])
 def test_a_cross_left_leaning_in_its_own_compartment_is_picked_up_and_put_back(lean: float) -> None:
