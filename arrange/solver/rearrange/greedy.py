@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from arrange.solver.rearrange.layout import Layout
+from arrange.solver.rearrange.layout import Layout, end_assignment
 from arrange.solver.types import Move, Tour
 
 
@@ -59,20 +59,15 @@ def greedy_destinations(layout: Layout) -> dict[int, int] | None:
 def _least_distance(layout: Layout) -> dict[int, int] | None:
     """Every item to a spot where it may end, every `fill` spot held, least total distance (staying costs 0);
     None when there is no such assignment."""
-    from arrange.solver.linalg import linear_assignment
-
     p = layout.problem
     s = layout.start_spot
     d = p.d_item_place.copy()
     on = np.flatnonzero(s >= 0)
     d[on, s[on]] = 0.0
-    # each fill spot held is worth more than all the distance an assignment can carry; forbidden pairs cost more
-    worth = 1.0 + float(d.sum())
-    cost = np.where(p.may_end, d, 4.0 * worth * (layout.m + 1)) - worth * layout.fill[None, :]
-    rows, cols = linear_assignment(cost)
-    if len(rows) < layout.n or not p.may_end[rows, cols].all() or int(layout.fill[cols].sum()) < int(layout.fill.sum()):
+    ends = end_assignment(p.may_end, layout.fill, d)
+    if ends is None:
         return None
-    return {int(i): int(q) for i, q in zip(rows.tolist(), cols.tolist(), strict=True) if q != s[i]}
+    return {i: q for i, q in enumerate(ends.tolist()) if q != s[i]}
 
 
 def _nearest_first(layout: Layout) -> dict[int, int] | None:

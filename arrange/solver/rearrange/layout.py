@@ -92,7 +92,7 @@ class Layout:
         for t, k in sorted(typed.items()):
             if k > have[t]:
                 return f"{k} fill placeholders of type {t!r} but only {have[t]} items of that type"
-        if not _end_matching_exists(may_end, self.fill):
+        if end_assignment(may_end, self.fill, np.zeros(may_end.shape)) is None:
             return "no assignment puts every item on a placeholder where it may end with every fill placeholder held"
         if self.free_spots_at_start == 0 and not self.can_stay.all():
             return "every placeholder is occupied at the start, so no item can move, but some item must"
@@ -117,14 +117,17 @@ class Layout:
         return float(len(must) * p.pick_cost + d.min(axis=0).sum() + p.d_start_item.min() + p.d_place_end.min())
 
 
-def _end_matching_exists(may_end: np.ndarray, fill: np.ndarray) -> bool:
-    """An assignment of every item to a distinct placeholder it may end on that covers every fill spot (a
-    rectangular assignment: forbidden pairs cost a large penalty, each fill spot used earns 1)."""
+def end_assignment(may_end: np.ndarray, fill: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+    """Each item's end placeholder in an assignment of every item to a distinct placeholder it may end on that
+    covers every fill spot, of least total `d` (non-negative); None when there is none. A rectangular
+    assignment: each fill spot held is worth more than all the distance an assignment can carry, a forbidden
+    pair costs more than all of them."""
     from arrange.solver.linalg import linear_assignment
 
-    n, _ = may_end.shape
-    cost = np.where(may_end, 0.0, 1e6) - np.where(fill, 1.0, 0.0)[None, :]
+    n, m = may_end.shape
+    worth = 1.0 + float(d.sum())
+    cost = np.where(may_end, d, 4.0 * worth * (m + 1)) - worth * fill[None, :]
     rows, cols = linear_assignment(cost)
-    if len(rows) < n or not may_end[rows, cols].all():
-        return False
-    return int(fill[cols].sum()) == int(fill.sum())
+    if len(rows) < n or not may_end[rows, cols].all() or int(fill[cols].sum()) < int(fill.sum()):
+        return None
+    return cols[np.argsort(rows)]
