@@ -246,21 +246,32 @@ def test_where_the_nearest_pairs_run_out_the_greedy_takes_the_least_distance_ass
     assert g.cost == pytest.approx(solve(p, SolveParams(method="bruteforce")).cost)
 
 
-def _swap_behind_a_standing_item() -> Problem:
+def _swap_behind_a_standing_item(held: bool = False) -> Problem:
     """Red and green items on each other's squares; the one spot either may pass through ("*") holds a yellow
-    item that may stay, and only a yellow spot is free. The greedy keeps the yellow item where it stands, so its
-    cycle finds no buffer; a plan moves the yellow item aside first."""
+    item that may stay, and only a yellow spot is free: a plan moves the yellow item aside first. `held`: the
+    "*" spot is a `fill` spot, so the yellow item (or another) must end there again."""
     items = (Item((0.4, 0.0), "red", at=1), Item((0.3, 0.0), "green", at=0), Item((0.5, 0.0), "yellow", at=2))
     phs = (Placeholder((0.3, 0.0), "red", fill=True), Placeholder((0.4, 0.0), "green", fill=True),
-           Placeholder((0.5, 0.0), "*"), Placeholder((0.6, 0.0), "yellow"))
+           Placeholder((0.5, 0.0), "*", fill=held), Placeholder((0.6, 0.0), "yellow"))
     return Problem(items, phs, START, START, "swap_behind_a_standing_item", pick_cost=0.1)
 
 
-def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it():
-    """Where the greedy finds no plan (status error, and why), the heuristic's plan is the mip model's first
-    one, and it says so; that plan meets the root LP bound, so the answer is `optimal` over the model's plans,
-    as the mip's is (it said `feasible` with gap 0 before)."""
+def test_the_greedy_moves_a_standing_item_aside_when_a_cycle_has_no_buffer():
+    """The only spot the swap may pass through holds an item that may stay there (the greedy answered `error`
+    here): the baseline moves it to its own free spot first, then takes the swap through the spot it left."""
     p = _swap_behind_a_standing_item()
+    g = solve(p, SolveParams(method="greedy"))
+    assert g.status == "feasible" and check(p, g.tour).feasible
+    assert g.tour[0] == Move(2, 3) and g.tour[1].placeholder == 2
+    assert g.cost >= solve(p, SolveParams(method="bruteforce")).cost - 1e-9
+
+
+def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it():
+    """Where the greedy finds no plan (status error, and why: the item blocking the swap's only buffer stands
+    on a `fill` spot, which the greedy never leaves empty for good), the heuristic's plan is the mip model's
+    first one, and it says so; that plan meets the root LP bound, so the answer is `optimal` over the model's
+    plans, as the mip's is (it said `feasible` with gap 0 before)."""
+    p = _swap_behind_a_standing_item(held=True)
     g = solve(p, SolveParams(method="greedy"))
     assert g.status == "error" and g.message == "greedy: a cycle of moves found no free spot to pass through"
     sol = solve(p, SolveParams(method="heuristic"))

@@ -22,10 +22,15 @@ because the moves done first took every spot a cycle could pass through (the nea
 free item the last spot of a cycle's type), the baseline starts again with cycles first: while a cycle waits, it
 takes the cycle's item nearest the arm to the nearest empty spot it may stand on, another move's destination
 included (the item leaves it again before that move is ready), and only then the ready moves; an item with no
-such spot (none of its type is free) leaves the buffer to the next nearest.
+such spot (none of its type is free) leaves the buffer to the next nearest. When even that finds no buffer, the
+baseline starts once more, cycles first, and where a cycle has no free spot it first moves an item that stays on
+a spot the cycle's item may pass through (no `fill` spot) to the nearest empty spot where that item may end and
+that is nobody's destination.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -104,7 +109,8 @@ def greedy_plan(layout: Layout) -> Tour | None:
     dest = greedy_destinations(layout)
     if dest is None:
         return None
-    return _ordered(layout, dest, cycles_first=False) or _ordered(layout, dest, cycles_first=True)
+    return (_ordered(layout, dest, cycles_first=False) or _ordered(layout, dest, cycles_first=True)
+            or _ordered(layout, dest, cycles_first=True, make_room=True))
 
 
 def why_no_plan(layout: Layout) -> str:
@@ -128,8 +134,27 @@ def _in_cycle(i: int, pending: dict[int, int], holder: dict[int, int]) -> bool:
     return False
 
 
-def _ordered(layout: Layout, dest: dict[int, int], cycles_first: bool) -> Tour | None:
-    """Step 4 for the destinations `dest`; None when a cycle finds no buffer."""
+def _make_room(layout: Layout, waiting: list[int], holder: dict[int, int], targets: set[int],
+               pending: dict[int, int], pick_xy: Callable[[int], np.ndarray]) -> tuple[int, int] | None:
+    """The move that frees a buffer for a cycle that has none: an item that stays on a spot no `fill` spot, where a
+    waiting item may stand, to the nearest empty spot where it may end that is nobody's destination (it stays
+    there); the waiting item nearest the arm first, then the blocker nearest that item. None when there is none."""
+    p = layout.problem
+    may_stand, may_end = p.may_stand, p.may_end
+    for i in waiting:
+        here = pick_xy(i)
+        blockers = [(q, k) for q, k in holder.items() if k not in pending and may_stand[i, q] and not layout.fill[q]]
+        for q, k in sorted(blockers, key=lambda qk: (float(np.linalg.norm(p.place_xy[qk[0]] - here)), qk[0])):
+            room = [r for r in range(layout.m) if r not in holder and r not in targets and may_end[k, r]]
+            if room:
+                at = p.place_xy[q]
+                return k, min(room, key=lambda r: (float(np.linalg.norm(p.place_xy[r] - at)), r))
+    return None
+
+
+def _ordered(layout: Layout, dest: dict[int, int], cycles_first: bool, make_room: bool = False) -> Tour | None:
+    """Step 4 for the destinations `dest`; None when a cycle finds no buffer (`make_room`: none even after
+    moving an item that stays out of the way)."""
     p = layout.problem
     may_stand = p.may_stand
     holder = {int(q): i for i, q in enumerate(layout.start_spot.tolist()) if q >= 0}
@@ -152,7 +177,7 @@ def _ordered(layout: Layout, dest: dict[int, int], cycles_first: bool) -> Tour |
         tour.append(Move(i, q))
         arm = p.place_xy[q]
 
-    for _ in range(3 * len(pending) + 1):
+    for _ in range(3 * len(pending) + layout.n + 1):
         if not pending:
             return tuple(tour)
         ready = [i for i in sorted(pending) if pending[i] not in holder]
@@ -162,10 +187,17 @@ def _ordered(layout: Layout, dest: dict[int, int], cycles_first: bool) -> Tour |
             move(i, pending.pop(i))
             continue
         targets = set() if cycles_first else set(pending.values())
-        for i in sorted(cycle or pending, key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k)):
+        waiting = sorted(cycle or pending, key=lambda k: (float(np.linalg.norm(pick_xy(k) - arm)), k))
+        for i in waiting:
             free = [q for q in range(layout.m) if q not in holder and q not in targets and may_stand[i, q]]
             if free or not cycles_first:
                 break
+        if not free and make_room:
+            aside = _make_room(layout, waiting, holder, set(pending.values()), pending, pick_xy)
+            if aside is None:
+                return None
+            move(*aside)
+            continue
         if not free:
             return None
         here = pick_xy(i)
