@@ -415,7 +415,8 @@ def summary(result: object, folder: Path, wall: float) -> str:
     ct = combined(result)
     lines = [f"arrange {c.demo} demo, seed {c.seed} -> {folder}/"]
     need = task_of(result.spec).needed_moves()
-    lines.append(f"  pieces found     {result.pieces_found} (the target needs {need})")
+    moves = "1 move" if need == 1 else f"{need} moves"
+    lines.append(f"  pieces found     {result.pieces_found} (the target needs {moves} or more)")
     if ct is not None:
         rel = 100.0 * (ct.cost - ct.greedy_cost) / ct.greedy_cost if ct.greedy_cost > 0 else 0.0
         why = stop_reason(result)
