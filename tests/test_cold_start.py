@@ -15,6 +15,7 @@ from scipy.optimize import linear_sum_assignment
 
 from arrange.datasets import author_csv, path
 from arrange.solver import flows, linalg, localsearch, movegains
+from arrange.solver.unique import sorted_unique
 
 # packages a solve must not load: numba is gone, scipy is for the shaking method only, pulp for --method pulp,
 # and the simulation, perception and video stacks belong to the demos
@@ -23,7 +24,7 @@ HEAVY = ("numba", "scipy", "pulp", "chess", "pybullet", "cv2", "matplotlib", "tr
 
 def loaded_by(*argv: str) -> dict[str, bool]:
     """Run `arrange *argv` in a fresh interpreter; which of HEAVY (and numpy, highspy) it imported."""
-    names = (*HEAVY, "numpy", "highspy", "numpy.random")
+    names = (*HEAVY, "numpy", "highspy", "numpy.random", "numpy.ma")
     code = ("import json, sys\n"
             "from arrange.cli import main\n"
             "try:\n"
@@ -58,13 +59,26 @@ def test_kernels_are_compiled_by_the_install() -> None:
 ], ids=["time-frame", "chess", "100-pairs", "heuristic", "greedy", "rearrangement", "board-reset",
         "rearrangement-greedy"])
 def test_solve_loads_only_what_it_needs(argv: list[str]) -> None:
-    """`arrange solve` loads numpy (and HiGHS for mip and heuristic), never numba, scipy, pulp, numpy.random or
-    the demos' packages; a rearrangement's local search draws its kicks from numpy.random."""
+    """`arrange solve` loads numpy (and HiGHS for mip and heuristic), never numba, scipy, pulp, numpy.random,
+    numpy.ma or the demos' packages; a rearrangement's local search draws its kicks from numpy.random."""
     got = loaded_by(*argv)
     assert got["numpy"]
     assert got["highspy"] == ("greedy" not in argv)
     rearranging = "rearrange" in argv[1] and "greedy" not in argv
-    assert [m for m in (*HEAVY, *(() if rearranging else ("numpy.random",))) if got[m]] == []
+    assert [m for m in (*HEAVY, "numpy.ma", *(() if rearranging else ("numpy.random",))) if got[m]] == []
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_sorted_unique_is_np_unique(seed: int) -> None:
+    """The solver's own distinct-values helper gives what `np.unique` gives, on empty, single and random
+    integer arrays of several shapes and dtypes."""
+    rng = np.random.default_rng(seed)
+    size = [0, 1, 2, 7, 100, 1000][seed % 6]
+    a = rng.integers(-5 if seed % 2 else 0, 3 + seed * 7, size=size).astype([np.int64, np.int32, np.intp][seed % 3])
+    if seed % 4 == 3 and size:
+        a = a.reshape(size, 1) if size % 2 else a.reshape(2, -1)
+    got, want = sorted_unique(a), np.unique(a)
+    assert got.dtype == want.dtype and np.array_equal(got, want)
 
 
 def test_chess_help_loads_nothing_heavy() -> None:

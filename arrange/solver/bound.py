@@ -26,6 +26,7 @@ from arrange.solver.model import ArcModel, simple_bound
 from arrange.solver.params import BoundParams, SolveParams
 from arrange.solver.stats import LPBound
 from arrange.solver.types import Tour
+from arrange.solver.unique import sorted_unique
 
 __all__ = ["LPBound", "lp_bound"]
 
@@ -54,8 +55,8 @@ def _link_bound(problem: Problem, tour: Tour | None, deadline: float | None, par
     # exact min cuts from the first round up to mincut_first_n items; above, first support components
     # until none is left (a bound that is cheap and close), then min cuts while the time lasts
     mincut = [n <= params.mincut_first_n]
-    lp = LinkLP(g, SolveParams(), np.union1d(g.candidates(params.k),
-                                             g.tour_links(tour if tour is not None else greedy_tour(problem))))
+    first = g.tour_links(tour if tour is not None else greedy_tour(problem))
+    lp = LinkLP(g, SolveParams(), sorted_unique(np.concatenate([g.candidates(params.k), first])))
     t_price = [5e-8 * g.n_links]  # a pricing's duration (first a guess): stop the cut loop in time for one more
 
     def price(dual: np.ndarray, add: bool) -> tuple[float, int]:

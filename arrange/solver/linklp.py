@@ -27,6 +27,7 @@ from arrange.solver.highs import INF, ColumnMatrix, new_highs
 from arrange.solver.params import SolveParams
 from arrange.solver.separation import min_cut_sets, support_parts
 from arrange.solver.types import Move, Tour
+from arrange.solver.unique import sorted_unique
 
 VIOL = 1e-6  # a cut counts as violated when its left side is this far below its right side
 CHUNK = 1 << 20  # links per vectorised pricing block (bounds the temporaries)
@@ -72,7 +73,7 @@ class LinkGraph:
         ids = np.concatenate([(np.arange(n)[:, None] * n + near_p).ravel(),
                               (near_i * n + np.arange(n)[None, :]).ravel(),
                               n * n + np.arange(2 * n)])
-        return np.unique(ids)
+        return sorted_unique(ids)
 
     def tour_links(self, tour: Tour) -> np.ndarray:
         """Link ids used by a tour."""
@@ -162,7 +163,7 @@ class LinkLP:
 
     def add_cols(self, ids: np.ndarray) -> None:
         """Add links as columns, with their entries in the degree rows and every cut row they cross."""
-        ids = np.unique(ids[self.pos[ids] < 0])
+        ids = sorted_unique(ids[self.pos[ids] < 0])
         if len(ids) == 0:
             return
         g = self.g

@@ -26,6 +26,7 @@ from arrange.solver.linklp import LinkGraph, LinkLP, Pricing, applies
 from arrange.solver.params import SolveParams
 from arrange.solver.stats import BranchStats, LinkStats
 from arrange.solver.types import ExactResult, Tour
+from arrange.solver.unique import sorted_unique
 
 EPS_REL = 1e-10  # a bound within this share of the incumbent proves it
 WIDE_FROM = 150  # from about 150 pairs on, the trees are larger and wider strong branching repays its LPs
@@ -91,7 +92,7 @@ def solve_links(problem: Problem, params: SolveParams, incumbent: Tour | None, d
 
     # a tour's links keep the first LP feasible: the incumbent's, or else the greedy tour's
     start = incumbent if incumbent is not None else greedy_tour(problem)
-    lp = LinkLP(g, params, np.union1d(g.candidates(lk.k), g.tour_links(start)))
+    lp = LinkLP(g, params, sorted_unique(np.concatenate([g.candidates(lk.k), g.tour_links(start)])))
     last: list[Pricing] = []
 
     def price(dual: np.ndarray, add: bool) -> tuple[float, int]:

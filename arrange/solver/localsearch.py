@@ -28,6 +28,7 @@ from arrange.problem import Problem
 from arrange.solver.compiled import note
 from arrange.solver.linalg import linear_assignment
 from arrange.solver.types import Move, Tour
+from arrange.solver.unique import sorted_unique
 
 try:
     import cython
@@ -752,7 +753,7 @@ class Engine:
         nb = np.full(shape, -1, dtype=np.int64)
         nbd = np.full(shape, np.inf)
         for v in range(N):
-            row = np.unique(cand[v][cand[v] >= 0])
+            row = sorted_unique(cand[v][cand[v] >= 0])
             dv = np.sqrt(((self.X[row] - self.X[v]) ** 2).sum(axis=1))
             order = np.lexsort((row, dv))
             nb[v, : len(row)] = row[order]
@@ -838,7 +839,7 @@ class Engine:
         tid = self.tid[order]
         ptid = self.tid[n : n + m]
         places = np.zeros(n, dtype=np.int64)
-        for t in np.unique(tid).tolist():
+        for t in sorted_unique(tid).tolist():
             rows = np.flatnonzero(tid == t)
             cols = np.flatnonzero(ptid == t)
             r, c = linear_assignment(cost[np.ix_(rows, cols)])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from arrange.solver.flows import components, source_min_cuts
+from arrange.solver.unique import sorted_unique
 
 
 def support_parts(n_nodes: int, u: np.ndarray, v: np.ndarray, roots: tuple[int, ...],
@@ -20,7 +21,7 @@ def support_parts(n_nodes: int, u: np.ndarray, v: np.ndarray, roots: tuple[int, 
     if count <= 1:
         return []
     skip = {int(labels[r]) for r in roots}
-    held = np.unique(labels[:members]).tolist() if members is not None else range(count)
+    held = sorted_unique(labels[:members]).tolist() if members is not None else range(count)
     return [labels == c for c in held if c not in skip]
 
 

@@ -41,6 +41,7 @@ import numpy as np
 
 from arrange.solver.rearrange.layout import Layout
 from arrange.solver.types import Move, Tour
+from arrange.solver.unique import sorted_unique
 
 PICK, FINAL, BIN, BOUT, START, END = 0, 1, 2, 3, 4, 5
 IMPLIED, BOTH = 0, 1  # precedence pairs: vis(Y) <= vis(X) holds by the rows, or both may be visited alone
@@ -350,7 +351,7 @@ class EventModel:
         tails = np.concatenate([self.tail[on], self.pairs[:, 0]])
         heads = np.concatenate([self.head[on], self.pairs[:, 1]])
         weights = np.concatenate([np.maximum(1.0 - xa[on], eps), np.full(len(self.pairs), eps)])
-        starts = np.unique(self.head[on])
+        starts = sorted_unique(self.head[on])
         row_of = {int(v): k for k, v in enumerate(starts.tolist())}
         dist, pred = shortest_paths(self.n_nodes, tails, heads, weights, starts)
         out: list[ConflictRow] = []

@@ -22,6 +22,7 @@ from arrange.solver.highs import MS, interrupt_at, new_highs, time_left
 from arrange.solver.rearrange.events import EventModel
 from arrange.solver.rearrange.flowcuts import separate_flows
 from arrange.solver.types import SolveParams, Tour
+from arrange.solver.unique import sorted_unique
 
 TOL = 1e-9
 # HiGHS's cut pool keeps up to 10 000 rows by default; at the root of a 32-piece board it separates some 6 000
@@ -130,7 +131,7 @@ class _Solver:
         """Delete these arc columns (fixed at 0 for good) and their position rows from h: smaller rows, faster
         node LPs. Once per instance; rows added later leave the deleted arcs out."""
         assert self.pos is None, "drop_arcs runs once"
-        arcs = np.unique(arcs)
+        arcs = sorted_unique(arcs)
         if not len(arcs):
             return
         self.h.deleteCols(len(arcs), arcs.astype(np.int32))
