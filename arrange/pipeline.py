@@ -123,6 +123,7 @@ class _Run:
         self.hidden_above = max(k.height for k in spec.kinds.values()) + HIDDEN_ABOVE
         self.memory: tuple[Seen, ...] = ()  # every typed object where it was last read (plans of strict runs)
         self.recalled: set[tuple[float, float]] = set()  # blobs planned from memory (each noticed once)
+        self.found = 0  # pieces the stages' first readings found to work on (kept when a stage raises)
 
     def later(self, st: PickPlace) -> tuple[PickPlace, ...]:
         """The round's moves after `st`."""
@@ -687,15 +688,14 @@ def run_demo(config: DemoConfig, on_move: Callback | None = None, frame_sink: An
         run.injector = _injector(run, config, np.random.default_rng(seeds.faults))
         run.park()
         try:
-            pieces_found = _run_stages(run, say)
+            _run_stages(run, say)
         except Interrupted as e:
             stopped = str(e)
             error = f"stopped by {stopped} after {len(run.moves)} move(s)"
-            pieces_found = sum(r.n_pieces for r in run.rounds if r.round == 0)
             run.last = None  # read the state as it is now
         except (PerceptionError, PlanError, RuntimeError, ValueError) as e:
             error = f"{type(e).__name__}: {e}"
-            pieces_found = sum(r.n_pieces for r in run.rounds if r.round == 0)
+        pieces_found = run.found
         if disturb is not None:
             disturb(world, built)
             world.step(SCENE_SETTLE_STEPS)
@@ -749,11 +749,11 @@ def _fault_reports(run: _Run, correct: bool) -> tuple[FaultReport, ...]:
     return tuple(out)
 
 
-def _run_stages(run: _Run, say: Callback) -> int:
+def _run_stages(run: _Run, say: Callback) -> None:
     """Per stage of the task (the whole scene, or one belt stop): present it, perceive, solve, execute, then
-    repair rounds while the reading shows work left. Returns how many pieces perception found to work on."""
+    repair rounds while the reading shows work left. Counts in `run.found` the pieces perception found to work
+    on, before the stage plans (a reading with nothing to move counts too)."""
     stages = run.task.stages()
-    found = 0
     for stage in stages:
         prefix = f"group {stage.section}: " if run.task.by_section() else ""
         if stage.present:
@@ -764,9 +764,8 @@ def _run_stages(run: _Run, say: Callback) -> int:
             run.clock.add("belt", time.perf_counter() - t0)
         say(f"{prefix}perceive")
         pieces = run.perceive()
-        found += _in_region(pieces, stage.region)
+        run.found += _in_region(pieces, stage.region)
         _stage_rounds(run, stage, stage is stages[-1], pieces, prefix, say)
-    return found
 
 
 def _stage_rounds(run: _Run, stage: Stage, last: bool, pieces: Pieces, prefix: str, say: Callback) -> None:

@@ -3,6 +3,7 @@ storage, a tray left badly sorted; and the `--from` input (FEN, PGN) with its er
 
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import sys
@@ -295,14 +296,18 @@ def test_the_arm_in_view_beside_a_slot_is_not_an_object_in_it(tmp_path: Path) ->
 
 def test_a_board_already_in_its_target_has_nothing_to_move(tmp_path: Path) -> None:
     """--from the target itself: no move, exit 0, correct by both readings, and the summary and report.md say
-    there was nothing to move rather than that the run stopped early."""
+    there was nothing to move rather than that the run stopped early; the 32 pieces that reading found are
+    counted."""
     r = subprocess.run([sys.executable, "-m", "arrange.cli", "chess", "--from", "start", "--out", str(tmp_path),
                         "--quiet"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "nothing to move  the first reading found every object where the target wants it" in r.stdout
+    assert "pieces found     32 (the target needs 0 moves or more)" in r.stdout
     assert "stopped early" not in r.stdout
     md = (tmp_path / "report.md").read_text()
     assert "Nothing to move:" in md and "Stopped early" not in md
+    assert "- objects found by perception: 32" in md
+    assert json.loads((tmp_path / "report.json").read_text())["pieces_found"] == 32
 
 
 @pytest.mark.slow
