@@ -351,6 +351,18 @@ def _validate(p: Problem) -> None:
             )
 
 
+def _rearrangement_field(p: Problem) -> str:
+    """The first rearrangement field a problem uses, as its path in the file (for messages)."""
+    k = next((k for k, it in enumerate(p.items) if it.at is not None), None)
+    if k is not None:
+        return f"items[{k}].at"
+    for k, ph in enumerate(p.placeholders):
+        for name, used in (("type", ph.type == ANY_TYPE), ("fill", ph.fill), ("keep_empty", ph.keep_empty)):
+            if used:
+                return f"placeholders[{k}].{name}"
+    return "rearrangement fields"
+
+
 def _validate_rearrangement(p: Problem) -> None:
     """The rules of the optional fields: `at` in range and unique, flags not both set, no sections,
     and room at the end for every item (placeholders of its type or "*" that need not end empty)."""
@@ -371,10 +383,11 @@ def _validate_rearrangement(p: Problem) -> None:
             raise ProblemError(f"placeholders[{k}]: 'fill' and 'keep_empty' are both true "
                                "(a spot cannot be both a target and a buffer)")
     if len({it.section for it in p.items}) > 1:
-        k = next(k for k, it in enumerate(p.items) if it.section != p.items[0].section)
-        field_name = "'at'" if any(it.at is not None for it in p.items) else "'*', 'fill' or 'keep_empty'"
-        raise ProblemError(f"items[{k}].section: {p.items[k].section} with {field_name} is not supported "
-                           "(time-frame sections apply to problems without rearrangement fields)")
+        low = min(it.section for it in p.items)
+        k = next(k for k, it in enumerate(p.items) if it.section != low)
+        raise ProblemError(f"items[{k}].section: {p.items[k].section} (other items are in section {low}) is not "
+                           f"supported together with {_rearrangement_field(p)} (time-frame sections apply to "
+                           "problems without rearrangement fields)")
     need = Counter(it.type for it in p.items)
     ends = Counter(ph.type for ph in p.placeholders if not ph.keep_empty)
     spare = ends[ANY_TYPE]
