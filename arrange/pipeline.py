@@ -31,6 +31,7 @@ from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, un
 from arrange.problem import ANY_TYPE, Item, Placeholder, Problem
 from arrange.recall import Seen, as_seen, recall, remember, set_down, set_down_where
 from arrange.runs import (
+    DEMO_METHODS,
     LAID_DOWN,
     STOOD_UP,
     DemoConfig,
@@ -53,6 +54,7 @@ from arrange.sim.faults import Injector
 from arrange.sim.scene import BuiltScene, build
 from arrange.sim.world import World
 from arrange.solver import Move, SolveControl, SolveParams, solve
+from arrange.solver.rearrange import REARRANGEMENT_METHODS
 from arrange.standup import NoRoom, StandUp, plan_lay_down, plan_stand_up
 
 PARK_SETTLE_STEPS = 30
@@ -628,9 +630,17 @@ def _in_region(pieces: Pieces, region: Region | None) -> int:
 
 def prepare(config: DemoConfig) -> SceneSpec:
     """The run's scene, sampled from its seed; ValueError (or SceneError) naming the field if it cannot be
-    (also when it has more faults than moves)."""
+    (also when it has more faults than moves, or when the run plans from where objects stand and its method
+    cannot)."""
     spec = SCENES[config.demo].sample(np.random.default_rng(Seeds.of(config.seed).scene), config.scene_config())
     fault_plan(config, spec, np.random.default_rng(Seeds.of(config.seed).faults))
+    if spec.extras.get("occupancy") and config.method not in REARRANGEMENT_METHODS:
+        why = [text for text, on in (("it starts from a position", config.from_position),
+                                     (f"it re-sorts {config.resort} object(s)", config.resort),
+                                     (f"it meets faults ({config.faults})", config.faults)) if on]
+        usable = [m for m in DEMO_METHODS if m in REARRANGEMENT_METHODS]
+        raise ValueError(f"method: {config.method!r} cannot plan this run: {' and '.join(why)}, so objects stand "
+                         f"on spots other objects may need; use {', '.join(usable[:-1])} or {usable[-1]}")
     return spec
 
 

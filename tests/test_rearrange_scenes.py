@@ -196,6 +196,23 @@ def test_bad_from_exits_2_and_writes_nothing(tmp_path: Path, args: list[str], wo
     assert not out.exists()
 
 
+@pytest.mark.parametrize("args,words", [
+    (["chess", "--from", "start", "--target", "empty"], "'shaking' cannot plan this run: it starts from a position"),
+    (["pack", "--resort", "2"], "'shaking' cannot plan this run: it re-sorts 2 object(s)"),
+    (["conveyor", "--faults", "knock"], "'shaking' cannot plan this run: it meets faults (knock)"),
+])
+def test_a_method_that_cannot_plan_from_occupied_spots_is_refused_up_front(tmp_path: Path, args: list[str],
+                                                                          words: str) -> None:
+    """--method shaking on a run that plans from where objects stand (a start position, a re-sort, faults):
+    exit 2 before the run, the message names why and the methods that can, no folder."""
+    out = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "arrange.cli", *args, "--method", "shaking", "--out", str(out),
+                        "--quiet"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert words in r.stderr and "use mip, greedy or heuristic" in r.stderr, r.stderr
+    assert not out.exists()
+
+
 def test_named_and_empty_placements() -> None:
     """'start' and 'empty' name placements; the empty board is a start (every piece in storage) or, from a start
     position, a target (every piece into storage), never the target of a scatter."""

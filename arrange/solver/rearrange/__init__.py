@@ -62,6 +62,9 @@ def fields_used(problem: Problem) -> str:
     return ", ".join(used)
 
 
+REARRANGEMENT_METHODS = ("mip", "heuristic", "greedy", "bruteforce")  # the methods that honour occupancy
+
+
 def solve_rearrangement(problem: Problem, params: SolveParams, t0: float, finish: Finish,
                         control: SolveControl | None = None) -> Solution:
     """Dispatch a rearrangement problem to `params.method`; `finish` recomputes the cost with the checker.
@@ -70,9 +73,10 @@ def solve_rearrangement(problem: Problem, params: SolveParams, t0: float, finish
     from arrange.solver.rearrange.layout import Layout
 
     method = params.method
-    if method in ("pulp", "shaking"):
+    if method not in REARRANGEMENT_METHODS:
         raise SolverError(f"method {method!r} cannot solve rearrangement problems (this one uses "
-                          f"{fields_used(problem)}); use mip, heuristic, greedy or bruteforce")
+                          f"{fields_used(problem)}); use {', '.join(REARRANGEMENT_METHODS[:-1])} or "
+                          f"{REARRANGEMENT_METHODS[-1]}")
     layout = Layout(problem)
     reason = layout.infeasible_reason()
     if reason is not None:
