@@ -61,7 +61,7 @@ _gap = _checked(float, lambda v: 0 <= v < 1, "a relative gap 0 <= gap < 1 (e.g. 
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT, METHODS
+    from arrange.solver.params import DEMO_METHODS, DEMO_NODE_LIMIT, DEMO_TIME_LIMIT, METHODS
 
     parser = _Parser(prog="arrange", description="Tabletop-arm arrangement with an exact assignment-routing solver.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -111,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
         d.add_argument("--frames", type=_nonneg_int, default=0, metavar="K",
                        help="save a PNG frame every K simulation steps (default 0: none)")
         d.add_argument("--video", action="store_true", help="write run.mp4 (frames every K steps, or every 48)")
-        d.add_argument("--method", choices=("mip", "greedy", "shaking"), default="mip",
+        d.add_argument("--method", choices=DEMO_METHODS, default="mip",
                        help="tour solver (default mip: exact)")
         d.add_argument("--time-limit", type=_positive_float, default=DEMO_TIME_LIMIT, metavar="S",
                        help=f"solver time limit per solve (default {DEMO_TIME_LIMIT:g} s): a cap; the node limit "

@@ -31,7 +31,6 @@ from arrange.plan import PickPlace, Plan, PlanError, make_plan, park_transit, un
 from arrange.problem import ANY_TYPE, Item, Placeholder, Problem
 from arrange.recall import Seen, as_seen, recall, remember, set_down, set_down_where
 from arrange.runs import (
-    DEMO_METHODS,
     LAID_DOWN,
     STOOD_UP,
     DemoConfig,
@@ -54,6 +53,7 @@ from arrange.sim.faults import Injector
 from arrange.sim.scene import BuiltScene, build
 from arrange.sim.world import World
 from arrange.solver import Move, SolveControl, SolveParams, solve
+from arrange.solver.params import DEMO_METHODS
 from arrange.solver.rearrange import REARRANGEMENT_METHODS
 from arrange.standup import NoRoom, StandUp, plan_lay_down, plan_stand_up
 

@@ -18,11 +18,10 @@ from arrange.scenes import SCENES
 from arrange.scenes.chess import START_FEN
 from arrange.scenes.spec import SceneSpec
 from arrange.scenes.task import Reading, State
-from arrange.solver.params import DEMO_NODE_LIMIT, DEMO_TIME_LIMIT, node_limit_ok
+from arrange.solver.params import DEMO_METHODS, DEMO_NODE_LIMIT, DEMO_TIME_LIMIT, node_limit_ok
 from arrange.solver.types import Move, Solution, SolveParams
 
 DEMOS = tuple(SCENES)  # "chess", "pack", "conveyor"
-DEMO_METHODS = ("mip", "greedy", "shaking", "heuristic")
 
 
 @dataclass(frozen=True)

@@ -213,6 +213,16 @@ def test_a_method_that_cannot_plan_from_occupied_spots_is_refused_up_front(tmp_p
     assert not out.exists()
 
 
+def test_the_heuristic_plans_a_demo_from_a_position(tmp_path: Path) -> None:
+    """--method heuristic is a demo method on the command line too: a one-move set-up ends correct, the summary
+    names the method."""
+    r = subprocess.run([sys.executable, "-m", "arrange.cli", "chess", "--from", "start", "--target",
+                        "rnbqkbnr/pppppppp/8/8/4P3/8/PPPP1PPP/RNBQKBNR b KQkq - 0 1", "--method", "heuristic",
+                        "--out", str(tmp_path), "--quiet"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "(heuristic, optimal)" in r.stdout and "final state      correct" in r.stdout, r.stdout
+
+
 def test_named_and_empty_placements() -> None:
     """'start' and 'empty' name placements; the empty board is a start (every piece in storage) or, from a start
     position, a target (every piece into storage), never the target of a scatter."""

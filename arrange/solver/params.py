@@ -15,6 +15,7 @@ METHODS = ("mip", "pulp", "shaking", "greedy", "bruteforce", "heuristic")
 # 32 s; DEMO_TIME_LIMIT leaves room for a slower machine.
 DEMO_NODE_LIMIT = 300
 DEMO_TIME_LIMIT = 60.0  # s per solve
+DEMO_METHODS = ("mip", "greedy", "shaking", "heuristic")  # the tour solvers a demo may plan with
 HEURISTIC_TIME_LIMIT = 50.0  # seconds for tour + bound when the caller gives none (binds from about 1,500 pairs)
 
 
