@@ -407,7 +407,7 @@ def _state_word(ok: bool) -> str:
 def summary(result: object, folder: Path, wall: float) -> str:
     """The one-screen summary of a demo run."""
     from arrange.record import combined, stop_reason
-    from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult, nothing_to_move
+    from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult, buffer_moves, nothing_to_move
     from arrange.scenes import task_of
 
     assert isinstance(result, DemoResult)
@@ -429,7 +429,9 @@ def summary(result: object, folder: Path, wall: float) -> str:
     stood = sum(m.outcome == STOOD_UP for m in result.moves)
     laid = sum(m.outcome == LAID_DOWN for m in result.moves)
     repairs = len([r for r in result.rounds if r.round > 0])
+    via = buffer_moves(result)
     lines.append(f"  moves succeeded  {placed} / {len(result.moves) - stood - laid} ({repairs} repair round(s)"
+                 + (f", {via} through a buffer" if via else "")
                  + (f", {laid} piece(s) on its head laid down" if laid else "")
                  + (f", {stood} lying object(s) stood up)" if stood else ")"))
     v = result.verdict

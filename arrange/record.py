@@ -23,7 +23,7 @@ import numpy as np
 
 from arrange.camera import CameraSpec
 from arrange.problem import Item, Placeholder, Problem, dumps, write_text_atomic
-from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult, nothing_to_move
+from arrange.runs import LAID_DOWN, STOOD_UP, DemoResult, buffer_moves, nothing_to_move
 from arrange.scenes import task_of
 from arrange.scenes.rig import presentation_camera
 from arrange.sim.camera import render
@@ -328,6 +328,7 @@ def report_doc(result: DemoResult) -> dict[str, Any]:
         "pieces_found": result.pieces_found,
         "moves": moves,
         "moves_placed": sum(m.outcome == "placed" for m in result.moves),
+        "buffer_moves": buffer_moves(result),
         "repair_rounds": len(repairs),
         "solution": None if ct is None else {
             "status": ct.status, "method": result.config.method, "cost": _num(ct.cost),
@@ -396,6 +397,7 @@ def report_md(result: DemoResult, doc: dict[str, Any], files: list[str]) -> str:
     laid = sum(m["outcome"] == LAID_DOWN for m in doc["moves"])
     lines += ["", f"- objects found by perception: {result.pieces_found}",
               f"- moves: {doc['moves_placed']} of {len(doc['moves']) - stood - laid} placed"
+              + (f", {doc['buffer_moves']} through a buffer" if doc["buffer_moves"] else "")
               + (f", {laid} piece(s) on its head laid down" if laid else "")
               + (f", {stood} lying object(s) stood up" if stood else "") + f", {doc['repair_rounds']} repair round(s)"]
     if sol is not None:

@@ -210,6 +210,11 @@ class DemoResult:
         return tuple(r for r in self.rounds if r.round == 0)
 
 
+def buffer_moves(result: DemoResult) -> int:
+    """The planned moves of an object that moves again in the same plan (to a buffer, or on from one)."""
+    return sum(len(r.solution.tour) - len({m.item for m in r.solution.tour}) for r in result.rounds)
+
+
 def nothing_to_move(result: DemoResult) -> bool:
     """The first reading already showed the target (the run's `error` says so, no move was made)."""
     return result.error.startswith("NothingToMove:") and not result.moves

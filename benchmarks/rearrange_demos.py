@@ -76,18 +76,14 @@ class Run:
 def _one(job: tuple[str, str, int, dict[str, object]]) -> Run:
     from arrange.pipeline import run_demo
     from arrange.record import combined
-    from arrange.runs import DemoConfig
+    from arrange.runs import DemoConfig, buffer_moves
 
     name, demo, seed, kw = job
     t0 = time.perf_counter()
     r = run_demo(DemoConfig(demo=demo, seed=seed, **kw))  # type: ignore[arg-type]
     wall = time.perf_counter() - t0
     ct = combined(r)
-    seen: dict[int, int] = {}
-    for rnd in r.rounds:
-        for m in rnd.solution.tour:
-            seen[(rnd.round, m.item)] = seen.get((rnd.round, m.item), 0) + 1  # type: ignore[index]
-    buffers = sum(n - 1 for n in seen.values())
+    buffers = buffer_moves(r)
     placed = sum(m.outcome == "placed" for m in r.moves)
     sim = sum(m.sim_seconds for m in r.moves)
     cost = ct.cost if ct is not None else math.nan

@@ -273,6 +273,8 @@ def test_swap_needs_a_buffer_and_ends_correct(tmp_path: Path) -> None:
     assert fs["perceived"] == fs["ground_truth"] == "4k3/8/8/8/8/8/8/3QK3"
     placed = [m for m in doc["moves"] if m["outcome"] == "placed"]
     assert any(m["slot"] not in ("d1", "e1") for m in placed)  # a buffer move
+    assert doc["buffer_moves"] == 1 == len(placed) - 2  # counted as such in the report
+    assert "placed, 1 through a buffer, 0 repair round(s)" in (tmp_path / "report.md").read_text()
     assert len([o for o in doc["objects"] if o["slot"] is not None]) == 32  # on a square or in storage
 
 
