@@ -177,6 +177,11 @@ class _Run:
             inside = [xy for xy in seen if slot.covers(xy)
                       and all(math.hypot(xy[0] - q[0], xy[1] - q[1]) >= PICK_MOVED for q in picks)]
             if inside:
+                leaving = [q for q in picks if slot.covers(q[:2])]
+                if leaving:  # the object a move takes away from here stands off the point it is to be picked at
+                    moved = min(math.dist(xy, q[:2]) for xy in inside for q in leaving)
+                    return (f"slot {slot.name} is no longer free as planned: the object to be taken from it "
+                            f"stands {100 * moved:.1f} cm off where it was read")
                 return f"slot {slot.name} is no longer free"
         return ""
 

@@ -290,6 +290,19 @@ def test_reset_after_a_short_game(tmp_path: Path) -> None:
     assert len([o for o in doc["objects"] if o["slot"] is not None]) == 32
 
 
+def test_a_piece_nudged_off_its_square_before_its_move_is_named_as_such(tmp_path: Path) -> None:
+    """Scholar's mate, seed 0: the pawn set down on e7 nudges the queen on f7, the square a later move fills once
+    the queen has left. The look before the next move finds the queen off the point it is to be picked at, says
+    so (not that f7 is taken by something new), and the re-planned round ends correct."""
+    pgn = tmp_path / "scholar.pgn"
+    pgn.write_text(SCHOLAR)
+    code, doc = _demo(tmp_path / "run", "--from", str(pgn), "--seed", "0")
+    assert code == 0 and doc["final_state"]["correct"], doc["final_state"]["problems"]
+    said = [n["text"] for n in doc["notices"] if "no longer free" in n["text"]]
+    assert len(said) == 1 and "slot f7 is no longer free as planned: the object to be taken from it stands" in said[0]
+    assert doc["repair_rounds"] == 1
+
+
 def test_a_cross_a_neighbours_pick_left_leaning_is_moved_as_the_cross_it_was(tmp_path: Path) -> None:
     """Two classes, 6 objects in the other class's compartments: picking a cross between two full compartments
     pushes the cross beside it onto a wall (16 degrees), where perception no longer types it. The run plans it as
