@@ -271,6 +271,38 @@ def test_the_greedy_moves_a_standing_item_aside_when_a_cycle_has_no_buffer():
     assert g.cost >= solve(p, SolveParams(method="bruteforce")).cost - 1e-9
 
 
+def _pawn_in_storage_beside_the_square() -> Problem:
+    """A pawn in storage beside the one empty pawn square, another on a square that must end empty (it must
+    move): the nearest pair fills the square from storage, and the pawn that must move goes into storage."""
+    items = (Item((0.50, 0.10), "wp", at=1), Item((0.30, 0.0), "wp", at=2))
+    phs = (Placeholder((0.50, 0.0), "wp", fill=True), Placeholder((0.50, 0.10), "*"),
+           Placeholder((0.30, 0.0), "*", keep_empty=True), Placeholder((0.60, 0.10), "*"))
+    return Problem(items, phs, START, START, "pawn_in_storage_beside_the_square", pick_cost=2.0)
+
+
+def test_the_start_plan_leaves_an_item_that_may_stay_where_a_moving_one_can_fill_the_spot():
+    """The baseline's nearest pairs give the square to the pawn in storage and send the other into storage (two
+    moves); the least-moves start gives it to the pawn that must move anyway (one move, 2.0 m of pick cost
+    less), which the local search alone cannot reach (it keeps the items that move). The heuristic and the mip
+    plan that one move and say where the search began; the greedy baseline stays as it is."""
+    from arrange.solver.rearrange import start_plan
+    from arrange.solver.rearrange.greedy import greedy_plan, least_moves_plan
+    from arrange.solver.rearrange.layout import Layout
+
+    p = _pawn_in_storage_beside_the_square()
+    lay = Layout(p)
+    assert [(m.item, m.placeholder) for m in greedy_plan(lay) or ()] == [(0, 0), (1, 1)]
+    assert least_moves_plan(lay) == start_plan(lay, None) == (Move(1, 0),)
+    g = solve(p, SolveParams(method="greedy"))
+    assert len(g.tour) == 2
+    ref = solve(p, SolveParams(method="bruteforce"))
+    for method in ("heuristic", "mip"):
+        sol = solve(p, SolveParams(method=method))
+        assert sol.status == "optimal" and sol.tour == (Move(1, 0),), method
+        assert abs(sol.cost - ref.cost) < 1e-9 and sol.cost < g.cost - 2.0
+    assert solve(p, SolveParams(method="heuristic")).message.startswith("local search from the least-moves plan")
+
+
 def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it():
     """Where the greedy finds no plan (status error, and why: the item blocking the swap's only buffer stands
     on a `fill` spot, which the greedy never leaves empty for good), the heuristic's plan is the mip model's

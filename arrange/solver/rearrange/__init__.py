@@ -143,15 +143,34 @@ def passes(layout: Layout, tour: Tour) -> np.ndarray:
 
 def start_plan(layout: Layout, deadline: float | None, seed: int = 0,
                control: SolveControl | None = None) -> Tour | None:
-    """The greedy plan improved by iterated local search from `seed` (None when the greedy finds none); a stop
-    request through `control` ends the search like the deadline."""
-    from arrange.solver.rearrange.greedy import greedy_plan
+    """The best plan the local search reaches from `seed` (None when neither start has a plan); a stop request
+    through `control` ends the search like the deadline."""
+    return start_plan_from(layout, deadline, seed, control)[0]
+
+
+def start_plan_from(layout: Layout, deadline: float | None, seed: int = 0,
+                    control: SolveControl | None = None) -> tuple[Tour | None, str]:
+    """`start_plan` and where its search began: the greedy plan, and the least-moves plan where its
+    destinations differ (each improved by iterated local search, the first with half the time; the cheaper
+    kept, the greedy's on a tie). A fill spot given to an item that could stay costs a move more, which the
+    local search, keeping the set of items that move, cannot take back."""
+    from arrange.solver.check import check
+    from arrange.solver.rearrange.greedy import greedy_plan, least_moves_plan
     from arrange.solver.rearrange.improve import improve
 
-    tour = greedy_plan(layout)
-    if tour is None:
-        return None
-    return improve(layout, tour, deadline, seed=seed, control=control)
+    starts = [(t, how) for t, how in ((greedy_plan(layout), "the greedy plan"),
+                                      (least_moves_plan(layout), "the least-moves plan")) if t is not None]
+    if len(starts) == 2 and starts[0][0] == starts[1][0]:
+        starts = starts[:1]  # the same destinations give the same plan, and the same search
+    best: tuple[Tour | None, str] = (None, "")
+    best_cost = math.inf
+    for k, (tour, how) in enumerate(starts):
+        last = k == len(starts) - 1
+        tour = improve(layout, tour, deadline if last else _share(deadline, 0.5), seed=seed, control=control)
+        cost = check(layout.problem, tour).cost
+        if cost < best_cost - 1e-9 * max(1.0, abs(cost)):
+            best, best_cost = (tour, how), cost
+    return best
 
 
 def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, control: SolveControl | None) -> _Answer:
@@ -159,7 +178,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, cont
     from arrange.solver.rearrange.events import EventModel
     from arrange.solver.rearrange.mip import root_bound
 
-    tour = start_plan(layout, _share(deadline, 0.5), params.seed, control)
+    tour, start = start_plan_from(layout, _share(deadline, 0.5), params.seed, control)
     k = buffer_uses(layout.problem, params)
     model = EventModel(layout, k)
     # the smaller of two LP bounds: the direct plans', and the plans' that pass an item through a buffer
@@ -183,7 +202,7 @@ def _heuristic(layout: Layout, params: SolveParams, deadline: float | None, cont
         bound = max(bound, res.bound)
         how = f"the mip model's first plan (the greedy found none: {why_no_plan(layout)})"
     else:
-        how = "local search from the greedy plan"
+        how = f"local search from {start}"
     if check(layout.problem, tour).cost <= bound + 1e-9 * max(1.0, abs(bound)):
         return _Answer(tour, "optimal", bound, f"{how}; optimal over plans in which {_scope(k)}: it meets the "
                        "model's root LP bound", stats)

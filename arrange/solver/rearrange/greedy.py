@@ -109,6 +109,27 @@ def greedy_plan(layout: Layout) -> Tour | None:
     dest = greedy_destinations(layout)
     if dest is None:
         return None
+    return _ordered_somehow(layout, dest)
+
+
+def least_moves_plan(layout: Layout) -> Tour | None:
+    """Not the baseline: another start for the local search. The destinations of least total distance plus
+    `pick_cost` per item that moves (staying costs nothing), so that a fill spot goes to an item that must move
+    anyway rather than to one that could stay (a captured pawn left in storage while a pawn off its square fills
+    it), ordered as the baseline orders its own; None where that finds no plan."""
+    p = layout.problem
+    s = layout.start_spot
+    d = p.d_item_place + p.pick_cost
+    on = np.flatnonzero(s >= 0)
+    d[on, s[on]] = 0.0
+    ends = end_assignment(p.may_end, layout.fill, d)
+    if ends is None:
+        return None
+    return _ordered_somehow(layout, {i: q for i, q in enumerate(ends.tolist()) if q != s[i]})
+
+
+def _ordered_somehow(layout: Layout, dest: dict[int, int]) -> Tour | None:
+    """Step 4's three passes in turn: ready moves first, then cycles first, then cycles first making room."""
     return (_ordered(layout, dest, cycles_first=False) or _ordered(layout, dest, cycles_first=True)
             or _ordered(layout, dest, cycles_first=True, make_room=True))
 
