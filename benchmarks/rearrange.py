@@ -8,8 +8,9 @@ boards, trays and swaps; (3) chess: every game of data/rearrange/games reset to 
 start (32 pieces, 64 squares, 32 storage spots), the joint mip within --time-limit (in process, and a fresh
 `arrange solve` process on the instance file), the greedy baseline, the local-search heuristic, and a
 buffers-first plan (fewest moves first, then travel: the same model with every move weighted 100 m more);
-(4) one solve stopped by a tiny time limit. The chess instances are written to data/rearrange/chess/
-(--write-instances). The table goes to benchmarks/rearrange.md (--out). The demo part is added separately.
+(4) one solve stopped by a tiny time limit; (5) the same columns from each game's final position to the next
+game's (cycles through buffers; outside the target, which covers resets and set-ups). The chess instances of
+(3) are written to data/rearrange/chess/ (--write-instances). The table goes to benchmarks/rearrange.md (--out). The demo part is added separately.
 """
 
 from __future__ import annotations
@@ -137,8 +138,35 @@ def _lexicographic(p: Problem, time_limit: float):
     return res, time.perf_counter() - t
 
 
+def game_to_game_instances(pick_cost: float) -> list[tuple[str, Problem]]:
+    """From each game's final position to the next game's (in name order, the last to the first): positions
+    where pieces stand on each other's squares, so that cycles need buffers and the assignment decides how many."""
+    from arrange.scenes.chess_rearrange import final_placement, rearrangement_problem
+
+    games = sorted(datasets.path("rearrange", "games").glob("*.pgn"))
+    out = []
+    for a, b in zip(games, games[1:] + games[:1], strict=True):
+        name = f"{a.stem}_to_{b.stem}"
+        out.append((name, rearrangement_problem(final_placement(a), final_placement(b), pick_cost, name).problem))
+    return out
+
+
 def part_chess(lines: list[str], pick_cost: float, time_limit: float, folder: Path) -> None:
     problems = chess_instances(pick_cost)
+    title = f"## 3. Chess: {len(problems)} rearrangements of 32 pieces from {len(problems) // 2} games"
+    _chess_table(lines, problems, title, pick_cost, time_limit, folder, target=True)
+
+
+def part_game_to_game(lines: list[str], pick_cost: float, time_limit: float) -> None:
+    problems = game_to_game_instances(pick_cost)
+    with tempfile.TemporaryDirectory() as tmp:
+        write_instances(problems, Path(tmp))
+        _chess_table(lines, problems, f"## 5. Chess: {len(problems)} rearrangements from one game's final position "
+                     "to another's", pick_cost, time_limit, Path(tmp), target=False)
+
+
+def _chess_table(lines: list[str], problems: list[tuple[str, Problem]], title: str, pick_cost: float,
+                 time_limit: float, folder: Path, target: bool) -> None:
     rows = []
     t_in: list[float] = []
     t_cli: list[float] = []
@@ -164,7 +192,7 @@ def part_chess(lines: list[str], pick_cost: float, time_limit: float, folder: Pa
         rows.append(f"| {name} | {sol.status} | {sol.cost:.4f} | {sol.bound:.4f} | {100 * sol.gap:.2f} | "
                     f"{mv} ({buf}) | {t_in[-1]:.2f} | {cli_s:.2f} | {g.cost:.4f} | {gmv} ({gbuf}) | {h.cost:.4f} | "
                     f"{lex_cost:.4f} | {lex_moves[0]} ({lex_moves[1]}) | {'yes' if lex.proven else 'no'} |")
-    lines += [f"## 3. Chess: {len(problems)} rearrangements of 32 pieces from {len(problems) // 2} games",
+    lines += [title,
               "",
               f"pick_cost {pick_cost} m per move, tool from and back to (0.25, 0.0), 64 squares (targets typed and "
               "filled, the others buffers that end empty) and 32 storage spots. Every solve limited to "
@@ -180,10 +208,11 @@ def part_chess(lines: list[str], pick_cost: float, time_limit: float, folder: Pa
               f"The mip's plan is {100 * statistics.mean(saving_greedy):.1f} % cheaper than the greedy baseline on "
               f"average (median {100 * statistics.median(saving_greedy):.1f} %, max "
               f"{100 * max(saving_greedy):.1f} %) and {100 * statistics.mean(saving_lex):.2f} % cheaper than the "
-              "buffers-first plan (mean).", "",
-              "Target (every instance proven optimal, mean at most 1 s, max at most 5 s): "
-              + ("met." if proven == len(problems) and statistics.mean(t_in) <= 1 and max(t_in) <= 5 else
-                 f"not met ({proven} of {len(problems)} proven within the limit)."), ""]
+              "buffers-first plan (mean).", ""]
+    if target:
+        lines += ["Target (every instance proven optimal, mean at most 1 s, max at most 5 s): "
+                  + ("met." if proven == len(problems) and statistics.mean(t_in) <= 1 and max(t_in) <= 5 else
+                     f"not met ({proven} of {len(problems)} proven within the limit)."), ""]
 
 
 def part_time_limit(lines: list[str], pick_cost: float) -> None:
@@ -232,6 +261,7 @@ def main() -> int:
             part_random(lines, args.random, args.seed)
         part_chess(lines, args.pick_cost, args.time_limit, folder)
         part_time_limit(lines, args.pick_cost)
+        part_game_to_game(lines, args.pick_cost, args.time_limit)
     lines.append(f"Whole run: {time.perf_counter() - t0:.0f} s.")
     Path(args.out).write_text("\n".join(lines) + "\n", encoding="utf-8")
     print("\n".join(lines))
