@@ -10,7 +10,8 @@ start (32 pieces, 64 squares, 32 storage spots), the joint mip within --time-lim
 buffers-first plan (fewest moves first, then travel: the same model with every move weighted 100 m more);
 (4) one solve stopped by a tiny time limit; (5) the same columns from each game's final position to the next
 game's (cycles through buffers; outside the target, which covers resets and set-ups). The chess instances of
-(3) are written to data/rearrange/chess/ (--write-instances). The table goes to benchmarks/rearrange.md (--out). The demo part is added separately.
+(3) are written to data/rearrange/chess/ (--write-instances). The table goes to benchmarks/rearrange.md (--out).
+The demo part is added separately.
 """
 
 from __future__ import annotations
