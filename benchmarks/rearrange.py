@@ -9,9 +9,9 @@ start (32 pieces, 64 squares, 32 storage spots), the joint mip within --time-lim
 `arrange solve` process on the instance file), the greedy baseline, the local-search heuristic, and a
 buffers-first plan (fewest moves first, then travel: the same model with every move weighted 100 m more);
 (4) one solve stopped by a tiny time limit; (5) the same columns from each game's final position to the next
-game's (cycles through buffers; outside the target, which covers resets and set-ups). The chess instances of
-(3) are written to data/rearrange/chess/ (--write-instances). The table goes to benchmarks/rearrange.md (--out).
-The demo part is added separately.
+game's (more pieces stand on squares other pieces need; outside the target, which covers resets and set-ups).
+The chess instances of (3) are written to data/rearrange/chess/ (--write-instances). The table goes to
+benchmarks/rearrange.md (--out). The demo part is added separately.
 """
 
 from __future__ import annotations
@@ -140,8 +140,9 @@ def _lexicographic(p: Problem, time_limit: float):
 
 
 def game_to_game_instances(pick_cost: float) -> list[tuple[str, Problem]]:
-    """From each game's final position to the next game's (in name order, the last to the first): positions
-    where pieces stand on each other's squares, so that cycles need buffers and the assignment decides how many."""
+    """From each game's final position to the next game's (in name order, the last to the first): more pieces
+    stand on squares other pieces need than in a reset or a set-up, and storage pieces compete with board pieces
+    for the target squares."""
     from arrange.scenes.chess_rearrange import final_placement, rearrangement_problem
 
     games = sorted(datasets.path("rearrange", "games").glob("*.pgn"))
