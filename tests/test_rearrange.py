@@ -303,6 +303,27 @@ def test_the_start_plan_leaves_an_item_that_may_stay_where_a_moving_one_can_fill
     assert solve(p, SolveParams(method="heuristic")).message.startswith("local search from the least-moves plan")
 
 
+def test_a_start_plan_through_a_buffer_is_assigned_again_away_from_it():
+    """A random tiny tray (seed 1, number 136): the greedy's and the least-moves plan both pass an item through a
+    spot and back, 4 moves, 1.863 m after the local search. Pricing the destination that made the item wait
+    higher and assigning again gives the optimum, 3 direct moves, 1.283 m; the heuristic reaches it and says
+    where its search began."""
+    import arrange.solver.rearrange as rearrange
+    from arrange.solver.rearrange.layout import Layout
+
+    p = random_problems(1, 200)[136]
+    lay = Layout(p)
+    tour, how = rearrange.start_plan_from(lay, None)
+    ref = solve(p, SolveParams(method="bruteforce"))
+    assert how == "the least-moves plan assigned away from buffers"
+    assert len(tour or ()) == 3 and abs(check(p, tour).cost - ref.cost) < 1e-9  # type: ignore[arg-type]
+    greedy = solve(p, SolveParams(method="greedy"))
+    assert len(greedy.tour) == 4 and greedy.cost > ref.cost + 0.5
+    sol = solve(p, SolveParams(method="heuristic"))
+    assert abs(sol.cost - ref.cost) < 1e-9
+    assert sol.message.startswith("local search from the least-moves plan assigned away from buffers")
+
+
 def test_the_heuristic_says_where_its_plan_came_from_and_when_its_bound_proves_it():
     """Where the greedy finds no plan (status error, and why: the item blocking the swap's only buffer stands
     on a `fill` spot, which the greedy never leaves empty for good), the heuristic's plan is the mip model's

@@ -63,6 +63,7 @@ def fields_used(problem: Problem) -> str:
 
 
 REARRANGEMENT_METHODS = ("mip", "heuristic", "greedy", "bruteforce")  # the methods that honour occupancy
+AWAY_FROM_BUFFERS = 3  # at most this many assignments priced away from the buffer passes of the plan before
 
 
 def solve_rearrangement(problem: Problem, params: SolveParams, t0: float, finish: Finish,
@@ -153,7 +154,9 @@ def start_plan_from(layout: Layout, deadline: float | None, seed: int = 0,
     """`start_plan` and where its search began: the greedy plan, and the least-moves plan where its
     destinations differ (each improved by iterated local search, the first with half the time; the cheaper
     kept, the greedy's on a tie). A fill spot given to an item that could stay costs a move more, which the
-    local search, keeping the set of items that move, cannot take back."""
+    local search, keeping the set of items that move, cannot take back. When the plan kept passes items through
+    buffers, up to AWAY_FROM_BUFFERS more least-moves plans, each pricing the destinations that made items wait
+    pick_cost higher (the pass's extra move), are improved the same way."""
     from arrange.solver.check import check
     from arrange.solver.rearrange.greedy import greedy_plan, least_moves_plan
     from arrange.solver.rearrange.improve import improve
@@ -170,6 +173,26 @@ def start_plan_from(layout: Layout, deadline: float | None, seed: int = 0,
         cost = check(layout.problem, tour).cost
         if cost < best_cost - 1e-9 * max(1.0, abs(cost)):
             best, best_cost = (tour, how), cost
+    # a plan that passes items through buffers: price the destinations that made them wait higher, assign again
+    penalty = np.zeros((layout.n, layout.m))
+    latest = best[0]
+    for _ in range(AWAY_FROM_BUFFERS):
+        ends: dict[int, int] = {}
+        twice = set()
+        for mv in latest or ():
+            twice.update({mv.item} if mv.item in ends else set())
+            ends[mv.item] = mv.placeholder
+        if not twice or stopped(control) or (deadline is not None and time.perf_counter() > deadline):
+            break
+        for i in twice:
+            penalty[i, ends[i]] += layout.problem.pick_cost
+        latest = least_moves_plan(layout, penalty)
+        if latest is None:
+            break
+        latest = improve(layout, latest, deadline, seed=seed, control=control)
+        cost = check(layout.problem, latest).cost
+        if cost < best_cost - 1e-9 * max(1.0, abs(cost)):
+            best, best_cost = (latest, "the least-moves plan assigned away from buffers"), cost
     return best
 
 

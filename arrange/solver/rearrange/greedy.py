@@ -112,14 +112,15 @@ def greedy_plan(layout: Layout) -> Tour | None:
     return _ordered_somehow(layout, dest)
 
 
-def least_moves_plan(layout: Layout) -> Tour | None:
+def least_moves_plan(layout: Layout, penalty: np.ndarray | None = None) -> Tour | None:
     """Not the baseline: another start for the local search. The destinations of least total distance plus
     `pick_cost` per item that moves (staying costs nothing), so that a fill spot goes to an item that must move
     anyway rather than to one that could stay (a captured pawn left in storage while a pawn off its square fills
-    it), ordered as the baseline orders its own; None where that finds no plan."""
+    it), ordered as the baseline orders its own; None where that finds no plan. `penalty` (items x placeholders)
+    adds to the price of ending there (a destination that sent its item through a buffer)."""
     p = layout.problem
     s = layout.start_spot
-    d = p.d_item_place + p.pick_cost
+    d = p.d_item_place + p.pick_cost + (0.0 if penalty is None else penalty)
     on = np.flatnonzero(s >= 0)
     d[on, s[on]] = 0.0
     ends = end_assignment(p.may_end, layout.fill, d)
