@@ -131,6 +131,68 @@ def test_sigint_stops_a_rearrangement_solve() -> None:
     assert "plans" in line or "local search" in line, line
 
 
+def _lp_with_simplex_calls():  # type: ignore[no-untyped-def]
+    """A random LP (300 columns, 200 rows) whose simplex calls its interrupt callback several times."""
+    import highspy
+
+    from arrange.solver.highs import new_highs
+
+    h = new_highs()
+    rng = np.random.default_rng(0)
+    n = 300
+    h.addCols(n, -rng.random(n), np.zeros(n), np.ones(n), 0, np.zeros(0, dtype=np.int32),
+              np.zeros(0, dtype=np.int32), np.zeros(0))
+    for _ in range(200):
+        h.addRow(-highspy.kHighsInf, 5.0, 30, rng.choice(n, 30, replace=False).astype(np.int32), rng.random(30))
+    return h
+
+
+def test_an_exception_in_a_highs_callback_reaches_the_caller() -> None:
+    """HiGHS swallows what a callback raises (its run returns an error status): through `subscribe` the
+    exception interrupts the run and is raised by `run` once it is back; the instance solves on afterwards."""
+    from arrange.solver.control import subscribe
+
+    h = _lp_with_simplex_calls()
+    calls: list[int] = []
+
+    def handler(e: object) -> None:
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    off = subscribe([h.cbSimplexInterrupt], handler)
+    with pytest.raises(KeyboardInterrupt):
+        h.run()
+    assert len(calls) == 2 and h.modelStatusToString(h.getModelStatus()) == "Interrupted by user"
+    off()
+    h.run()
+    assert h.modelStatusToString(h.getModelStatus()) == "Optimal"
+
+
+def test_a_second_sigint_landing_in_a_highs_callback_aborts() -> None:
+    """Two SIGINTs whose handlers run inside a HiGHS callback: the first asks for the stop, the second's abort
+    leaves the run (it was lost there, and the solve answered with exit 0 after saying 'aborted')."""
+    from arrange.cli import Aborted, StopOnSignal
+    from arrange.solver.control import subscribe
+
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("signal handlers are set on the main thread only")
+    h = _lp_with_simplex_calls()
+    said: list[str] = []
+    stops: list[int] = []
+
+    def handler(e: object) -> None:
+        if not stops:
+            os.kill(os.getpid(), signal.SIGINT)  # its handler runs here, in the callback
+            os.kill(os.getpid(), signal.SIGINT)
+
+    off = subscribe([h.cbSimplexInterrupt], handler)
+    with StopOnSignal(said.append, lambda: stops.append(1)), pytest.raises(Aborted):
+        h.run()
+    off()
+    assert stops == [1] and said[-1] == "SIGINT again: aborted"
+
+
 @pytest.mark.parametrize("which", ["links", "arcs", "rearrangement"])
 def test_a_control_that_never_stops_changes_nothing(which: str) -> None:
     """Solving with a control (progress on every check, HiGHS callbacks on, no stop) gives the same answer as

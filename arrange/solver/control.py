@@ -107,13 +107,29 @@ class SolveControl:
 
 def subscribe(events: list[Any], handler: Callable[[Any], None]) -> Callable[[], None]:
     """Subscribe `handler` to each of a HiGHS instance's callback `events`; returns the function that
-    unsubscribes it again."""
+    unsubscribes it again. HiGHS swallows what a callback raises (its run just returns an error status), so an
+    exception in `handler` (a KeyboardInterrupt, or the abort of a second SIGINT landing there) interrupts the
+    run and is kept on the instance, for `highs.Highs.run` to raise once the run is back."""
+    guarded = []
     for ev in events:
-        ev.subscribe(handler)
+        owner = ev.highs
+
+        def guard(e: Any, owner: Any = owner) -> None:
+            if getattr(owner, "callback_error", None) is not None:
+                e.interrupt(True)
+                return
+            try:
+                handler(e)
+            except BaseException as exc:
+                owner.callback_error = exc
+                e.interrupt(True)
+
+        ev.subscribe(guard)
+        guarded.append((ev, guard))
 
     def unsubscribe() -> None:
-        for ev in events:
-            ev.unsubscribe(handler)
+        for ev, guard in guarded:
+            ev.unsubscribe(guard)
 
     return unsubscribe
 

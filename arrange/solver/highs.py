@@ -22,6 +22,20 @@ MS = highspy.HighsModelStatus
 INF = highspy.kHighsInf
 
 
+class Highs(highspy.Highs):
+    """highspy's Highs whose `run` raises what a callback subscribed through `control.subscribe` raised during it
+    (HiGHS itself would swallow it and return an error status)."""
+
+    callback_error: BaseException | None = None
+
+    def run(self) -> highspy.HighsStatus:
+        status = super().run()
+        error, self.callback_error = self.callback_error, None
+        if error is not None:
+            raise error
+        return status
+
+
 def new_highs(params: SolveParams | None = None) -> highspy.Highs:
     """A Highs instance with the solver's settings (see `configure`); its one-time banner goes to /dev/null,
     not into a caller's stdout (e.g. JSON)."""
@@ -30,7 +44,7 @@ def new_highs(params: SolveParams | None = None) -> highspy.Highs:
     try:
         with open(os.devnull, "w") as null:
             os.dup2(null.fileno(), 1)
-            h = highspy.Highs()
+            h = Highs()
     finally:
         os.dup2(saved, 1)
         os.close(saved)
