@@ -19,7 +19,7 @@ from arrange.scenes.chess import START_FEN
 from arrange.scenes.spec import SceneSpec
 from arrange.scenes.task import Reading, State
 from arrange.solver.params import DEMO_METHODS, DEMO_NODE_LIMIT, DEMO_TIME_LIMIT, node_limit_ok
-from arrange.solver.types import Move, Solution, SolveParams
+from arrange.solver.types import Move, Solution, SolveParams, buffer_passes
 
 DEMOS = tuple(SCENES)  # "chess", "pack", "conveyor"
 
@@ -212,7 +212,7 @@ class DemoResult:
 
 def buffer_moves(result: DemoResult) -> int:
     """The planned moves of an object that moves again in the same plan (to a buffer, or on from one)."""
-    return sum(len(r.solution.tour) - len({m.item for m in r.solution.tour}) for r in result.rounds)
+    return sum(buffer_passes(r.solution.tour) for r in result.rounds)
 
 
 def nothing_to_move(result: DemoResult) -> bool:

@@ -30,13 +30,14 @@ sys.path.insert(0, str(REPO))
 from arrange import datasets  # noqa: E402
 from arrange.problem import Problem, load, save  # noqa: E402
 from arrange.solver import SolveParams, check, solve  # noqa: E402
+from arrange.solver.types import buffer_passes  # noqa: E402
 
 LEX_WEIGHT = 100.0  # metres added to every move for the buffers-first objective (far above any travel here)
 
 
 def _moves(tour: tuple) -> tuple[int, int]:
     """Moves and moves through a buffer (an item's earlier moves)."""
-    return len(tour), len(tour) - len({m.item for m in tour})
+    return len(tour), buffer_passes(tour)
 
 
 def part_references(lines: list[str]) -> None:

@@ -25,6 +25,11 @@ class Move:
 Tour = tuple[Move, ...]
 
 
+def buffer_passes(tour: Tour) -> int:
+    """How many moves of `tour` are an item's earlier moves (to a buffer, or on from one): moves less items."""
+    return len(tour) - len({m.item for m in tour})
+
+
 def as_tour(pairs: Any) -> Tour:
     """A tour from `[[item, placeholder], ...]` or a sequence of `Move`."""
     out = []

@@ -177,11 +177,9 @@ def start_plan_from(layout: Layout, deadline: float | None, seed: int = 0,
     penalty = np.zeros((layout.n, layout.m))
     latest = best[0]
     for _ in range(AWAY_FROM_BUFFERS):
-        ends: dict[int, int] = {}
-        twice = set()
-        for mv in latest or ():
-            twice.update({mv.item} if mv.item in ends else set())
-            ends[mv.item] = mv.placeholder
+        ends = {mv.item: mv.placeholder for mv in latest or ()}  # the last move of each item
+        moved = [mv.item for mv in latest or ()]
+        twice = {i for i in moved if moved.count(i) > 1}
         if not twice or stopped(control) or (deadline is not None and time.perf_counter() > deadline):
             break
         for i in twice:
